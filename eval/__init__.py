@@ -1,0 +1,1 @@
+"""Evaluation harness: metrics, scenarios, the runner, plots and the ``lc-eval`` CLI."""

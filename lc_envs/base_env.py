@@ -1,0 +1,333 @@
+"""What ElasticArm-v0 and FrictionArm-v0 share: a MuJoCo plant, a Pinocchio model of its link
+side, a limit-cycle task, and the Gymnasium step/reset/render loop.
+
+Written after Gymnasium's MuJoCo v5 environments (``MujocoEnv`` subclass, keyword
+configuration, ``info`` with the reward terms), with these differences:
+
+- the episode length is a keyword (``episode_seconds``), so the environment truncates by
+  itself (``info["truncation_reason"] == "time_limit"``) rather than through ``TimeLimit``;
+- a numerically diverging simulation ends the episode with ``truncated=True`` and a reason
+  (``info["truncation_reason"]``), and stepping again before ``reset`` raises;
+- actions are motor torques [N m]; they are validated (shape, NaN, inf raise ValueError),
+  clipped to the documented limits and applied in float64;
+- ``reset(options=...)`` accepts an ``"initial_state"`` name or explicit plant state parts
+  under the observation's slice names (e.g. ``{"q": ..., "qdot": ...}``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from abc import abstractmethod
+from importlib import resources
+from typing import Any, ClassVar
+
+import mujoco
+import numpy as np
+from gymnasium import spaces
+from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
+
+from lc_envs import HAS_DISPLAY
+from lc_envs.dynamics import RigidBodyModel
+from lc_envs.mujoco_compat import divergence_warning
+from lc_envs.pushes import PushSchedule
+from lc_envs.schedule import EnergySchedule
+from lc_envs.tasks import LimitCycleTask, TaskTerms
+from lc_envs.validation import as_scalar, as_vector, check_keys
+
+__all__ = ["EnvConfig", "LimitCycleEnv"]
+
+
+@dataclasses.dataclass
+class EnvConfig:
+    """Keyword arguments common to both environments (units in brackets).
+
+    Attributes:
+        H_d: desired energy [J]: a number, or a schedule ``[[time, H_d], ...]``.
+        control_dt: control period [s], the time of one ``step``.
+        physics_dt: MuJoCo timestep [s] (None: the MJCF file's); control_dt must be a
+            whole multiple of it.
+        episode_seconds: episode length [s].
+        initial_state: ``"paper"`` (the paper's start, off the submanifold),
+            ``"equilibrium"`` (at rest in the task's equilibrium) or ``"random"`` (seeded,
+            near the submanifold; see the environment's docstring).
+        reset_noise_scale: scale of the random start [rad, rad/s].
+        pushes: schedule of impulses, see :mod:`lc_envs.pushes`.
+        energy_weight: reward weight of H̃² [1/J²].
+        constraint_weight: reward weight of ‖x‖² [1/(unit of x)²].
+        effort_weight: reward weight of ‖u‖² [1/(N m)²].
+        torque_limit: motor torque limit [N m], one number or one per motor.
+        max_joint_velocity: any |q̇| or motor speed above it [rad/s] counts as divergence.
+    """
+
+    H_d: float | list = 1.0
+    control_dt: float = 1e-3
+    physics_dt: float | None = None
+    episode_seconds: float = 20.0
+    initial_state: str = "paper"
+    reset_noise_scale: float = 0.05
+    pushes: list | None = None
+    energy_weight: float = 1.0
+    constraint_weight: float = 100.0
+    effort_weight: float = 1e-5
+    torque_limit: float | list = 500.0
+    max_joint_velocity: float = 200.0
+
+    @classmethod
+    def from_kwargs(cls, env_id: str, kwargs: dict[str, Any]) -> EnvConfig:
+        check_keys(kwargs, [f.name for f in dataclasses.fields(cls)], f"keyword argument(s) for {env_id}")
+        config = cls(**kwargs)
+        config.validate()
+        return config
+
+    def validate(self) -> None:
+        """Check every field; raise ValueError naming the field and its accepted range."""
+        self.schedule = EnergySchedule(self.H_d)
+        self.control_dt = as_scalar(self.control_dt, "control_dt", low=0.0, low_inclusive=False)
+        if self.physics_dt is not None:
+            self.physics_dt = as_scalar(self.physics_dt, "physics_dt", low=0.0, low_inclusive=False)
+        self.episode_seconds = as_scalar(self.episode_seconds, "episode_seconds", low=0.0, low_inclusive=False)
+        if self.initial_state not in ("paper", "equilibrium", "random"):
+            raise ValueError(f"initial_state must be 'paper', 'equilibrium' or 'random', got {self.initial_state!r}")
+        self.reset_noise_scale = as_scalar(self.reset_noise_scale, "reset_noise_scale", low=0.0)
+        for name in ("energy_weight", "constraint_weight", "effort_weight"):
+            setattr(self, name, as_scalar(getattr(self, name), name, low=0.0))
+        self.max_joint_velocity = as_scalar(self.max_joint_velocity, "max_joint_velocity", low=0.0, low_inclusive=False)
+
+
+class LimitCycleEnv(MujocoEnv):
+    """Base class; subclasses define the plant, the task and the observation layout."""
+
+    # "human" needs a window; without a display it is not offered (and env checkers skip it)
+    metadata: ClassVar[dict[str, Any]] = {
+        "render_modes": (["human"] if HAS_DISPLAY else []) + ["rgb_array", "depth_array"]
+    }
+    env_id: ClassVar[str]
+    xml_file: ClassVar[str]
+    config_class: ClassVar[type[EnvConfig]]
+    #: names of the link joints in the MJCF file, in order
+    link_joints: ClassVar[tuple[str, ...]]
+    default_camera_config: ClassVar[dict[str, Any]] = {}
+
+    def __init__(self, render_mode: str | None = None, width: int = 480, height: int = 480, **kwargs: Any):
+        self.config = self.config_class.from_kwargs(self.env_id, kwargs)
+        self.xml_path = str(resources.files("lc_envs") / "assets" / self.xml_file)
+        self._physics_dt = self.config.physics_dt  # None until the MJCF default is read
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
+        # frame_skip is fixed once the model (and its default timestep) is loaded
+        MujocoEnv.__init__(
+            self, self.xml_path, 1, None, render_mode=render_mode, width=width, height=height,
+            default_camera_config=self.default_camera_config,
+        )
+        ratio = self.config.control_dt / self.model.opt.timestep
+        self.frame_skip = int(round(ratio))
+        if self.frame_skip < 1 or abs(ratio - self.frame_skip) > 1e-9 * ratio:
+            raise ValueError(
+                f"control_dt ({self.config.control_dt} s) must be a whole multiple of physics_dt "
+                f"({self.model.opt.timestep} s)"
+            )
+        self._dt = self.model.opt.timestep * self.frame_skip
+        self.metadata = {**type(self).metadata, "render_fps": int(round(1.0 / self._dt))}
+
+        self.link_dofs = np.array([self.model.joint(j).dofadr[0] for j in self.link_joints])
+        self.link_qpos = np.array([self.model.joint(j).qposadr[0] for j in self.link_joints])
+        self.dynamics = RigidBodyModel(self.xml_path, self.model)
+        self.task: LimitCycleTask = self._build_task()
+        self.pushes = PushSchedule(self.config.pushes, self.model, self.link_dofs)
+
+        self._obs_index = self._observation_index()
+        n_obs = len(self._obs_index)
+        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(n_obs,), dtype=np.float64)
+        limit = self.torque_limit
+        self.action_space = spaces.Box(-limit.astype(np.float32), limit.astype(np.float32), dtype=np.float32)
+        self._needs_reset = True
+        self._last_obs = np.zeros(n_obs)
+
+    # --- to be defined by the plants ------------------------------------------------------
+
+    @property
+    @abstractmethod
+    def obs_slices(self) -> dict[str, slice]:
+        """Named slices of the observation vector."""
+
+    @abstractmethod
+    def _apply_plant_overrides(self, model: mujoco.MjModel) -> None:
+        """Write the plant parameter keywords into the compiled MuJoCo model."""
+
+    @abstractmethod
+    def _build_task(self) -> LimitCycleTask:
+        """The task of this plant, from the configuration."""
+
+    @abstractmethod
+    def _initial_state(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """(qpos, qvel) of the MuJoCo model for an ``initial_state`` name."""
+
+    @abstractmethod
+    def physical_energy(self) -> float:
+        """Total mechanical energy of the plant [J] (kinetic + gravity + springs)."""
+
+    @abstractmethod
+    def motor_velocity(self) -> np.ndarray:
+        """Angular velocity of the motors [rad/s], for the motor power uᵀω."""
+
+    # --- MuJoCo set-up ----------------------------------------------------------------------
+
+    def _initialize_simulation(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
+        model = mujoco.MjModel.from_xml_path(self.fullpath)
+        if self._physics_dt is not None:
+            model.opt.timestep = self._physics_dt
+        self._apply_plant_overrides(model)
+        limit = as_vector(self.config.torque_limit, model.nu, "torque_limit", low=0.0, low_inclusive=False)
+        model.actuator_ctrlrange[:] = np.column_stack([-limit, limit])
+        self.torque_limit = limit
+        self._torque_low = -limit
+        model.vis.global_.offwidth = max(model.vis.global_.offwidth, self.width)
+        model.vis.global_.offheight = max(model.vis.global_.offheight, self.height)
+        return model, mujoco.MjData(model)
+
+    # --- properties used by controllers -----------------------------------------------------
+
+    @property
+    def dt(self) -> float:
+        """Control period [s]: the simulated time of one ``step``."""
+        return self._dt
+
+    @property
+    def control_dt(self) -> float:
+        """Control period [s] (= ``dt``)."""
+        return self._dt
+
+    @property
+    def time(self) -> float:
+        """Simulated time since reset [s]."""
+        return float(self.data.time)
+
+    def link_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """(q, q̇) of the link joints."""
+        return self.data.qpos[self.link_qpos].copy(), self.data.qvel[self.link_dofs].copy()
+
+    # --- Gymnasium API ----------------------------------------------------------------------
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        options = dict(options or {})
+        state_keys = [k for k in self.obs_slices if k != "H_d"]
+        check_keys(options, ["initial_state", *state_keys], f"reset option(s) for {self.env_id}")
+        name = options.pop("initial_state", self.config.initial_state)
+        if name not in ("paper", "equilibrium", "random"):
+            raise ValueError(f"options['initial_state'] must be 'paper', 'equilibrium' or 'random', got {name!r}")
+        super(MujocoEnv, self).reset(seed=seed)
+        mujoco.mj_resetData(self.model, self.data)
+        qpos, qvel = self._initial_state(name)
+        qpos, qvel = self._override_state(qpos, qvel, options)
+        self.set_state(qpos, qvel)
+        self.pushes.reset()
+        self._needs_reset = False
+        obs = self._get_obs()
+        self._last_obs = obs
+        info = self._task_info(self.task.terms(*self.link_state(), self.time), np.zeros(self.model.nu))
+        if self.render_mode == "human":
+            self.render()
+        return obs, info
+
+    def _override_state(self, qpos: np.ndarray, qvel: np.ndarray, parts: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+        for key, value in parts.items():
+            adr, is_vel = self._state_address(key)
+            target = qvel if is_vel else qpos
+            target[adr] = as_vector(value, len(adr), f"options[{key!r}]")
+        return qpos, qvel
+
+    @abstractmethod
+    def _state_address(self, key: str) -> tuple[np.ndarray, bool]:
+        """(indices in qpos or qvel, is-velocity) of an observation slice name."""
+
+    def step(self, action):
+        if self._needs_reset:
+            raise RuntimeError(f"{self.env_id}: call reset() before step() (the episode has ended or not begun)")
+        u = self._check_action(action)
+        self.data.ctrl[:] = u
+        m, d = self.model, self.data
+        t_expected = d.time + self.dt
+        if self.pushes._next < len(self.pushes.pushes) and self.pushes.pushes[self.pushes._next].time < d.time + self.dt:
+            for _ in range(self.frame_skip):
+                self.pushes.apply_due(m, d)
+                mujoco.mj_step(m, d)
+        else:
+            mujoco.mj_step(m, d, nstep=self.frame_skip)
+
+        reason = self._divergence(t_expected)
+        truncated = False
+        if reason is not None:
+            self._needs_reset = True
+            obs = self._last_obs.copy()
+            info = {"truncation_reason": reason, "time": self.time}
+            return obs, 0.0, False, True, info
+        obs = self._get_obs()
+        self._last_obs = obs
+        terms = self.task.terms(*self.link_state(), self.time)
+        info = self._task_info(terms, u)
+        reward = info["reward_energy"] + info["reward_constraint"] + info["reward_effort"]
+        if self.time >= self.config.episode_seconds - 0.5 * self.dt:
+            truncated = True
+            self._needs_reset = True
+            info["truncation_reason"] = "time_limit"
+        if self.render_mode == "human":
+            self.render()
+        return obs, reward, False, truncated, info
+
+    def _check_action(self, action) -> np.ndarray:
+        try:
+            u = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(f"action must be an array of {self.model.nu} motor torques [N m], got {action!r}") from None
+        if u.shape != (self.model.nu,):
+            raise ValueError(f"action must have shape ({self.model.nu},), got shape {u.shape}")
+        if not np.isfinite(u).all():
+            raise ValueError(f"action contains NaN or inf: {u.tolist()}")
+        return np.minimum(np.maximum(u, self._torque_low), self.torque_limit)
+
+    def _task_info(self, terms: TaskTerms, u: np.ndarray) -> dict[str, Any]:
+        cfg = self.config
+        h_tilde = terms.H_tilde
+        return {
+            "time": self.time,
+            "H": terms.H,
+            "H_d": terms.H_d,
+            "H_tilde": h_tilde,
+            "x": terms.x,
+            "xdot": terms.xdot,
+            "v": terms.v,
+            "motor_power": float(u @ self.motor_velocity()),
+            "reward_energy": -cfg.energy_weight * h_tilde**2,
+            "reward_constraint": -cfg.constraint_weight * float(terms.x @ terms.x),
+            "reward_effort": -cfg.effort_weight * float(u @ u),
+        }
+
+    def _divergence(self, t_expected: float) -> str | None:
+        d = self.data
+        # MuJoCo meets a NaN or a huge acceleration by resetting the state (time included)
+        # and counting a warning; a clock that fell back is the cheap sign of that
+        if d.time < t_expected - 1e-9:
+            return f"diverged: MuJoCo {divergence_warning(d) or 'reset'} before t={t_expected:.4f} s"
+        speed = np.abs(d.qvel).max()
+        if not (speed <= self.config.max_joint_velocity and np.isfinite(d.qpos.sum())):  # NaN fails both
+            if not np.isfinite(speed + d.qpos.sum()):
+                return f"diverged: non-finite state at t={self.time:.4f} s"
+            return f"diverged: joint speed {speed:.1f} rad/s > max_joint_velocity at t={self.time:.4f} s"
+        return None
+
+    def _get_obs(self) -> np.ndarray:
+        d = self.data
+        obs = np.concatenate((d.qpos, d.qvel, (self.task.schedule(d.time),)))
+        return obs[self._obs_index]
+
+    def _observation_index(self) -> np.ndarray:
+        """Indices into [qpos; qvel; H_d] that give the observation, in ``obs_slices`` order."""
+        nq, nv = self.model.nq, self.model.nv
+        index = np.zeros(max(s.stop for s in self.obs_slices.values()), dtype=int)
+        for key, sl in self.obs_slices.items():
+            if key == "H_d":
+                index[sl] = nq + nv
+            else:
+                adr, is_vel = self._state_address(key)
+                index[sl] = adr + (nq if is_vel else 0)
+        return index

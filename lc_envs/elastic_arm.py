@@ -1,0 +1,221 @@
+"""ElasticArm-v0: the 3-link elastic-joint arm of Paper E, in the vertical plane.
+
+Plant (MuJoCo, ``assets/elastic_arm.xml``), model E(3):
+
+    M(q) q̈ + C(q, q̇) q̇ + g(q) = K (θ − q)
+    B θ̈ + K (θ − q) = τ_m
+
+Task (Paper E Sec. V): x1 = z_ee − 0.8 m, x2 = ψ (end effector at 0.8 m, plate parallel to
+the floor), a horizontal oscillation of the end effector. Energy: E(14) with the
+controller state at its set point, H = ½ q̇ᵀMq̇ + U(η_d, q) − U(η_d, q*), where
+U(η, q) = U_g(q) + ½ (η − q)ᵀ K (η − q) and η_d = q* + K⁻¹ g(q*) makes the equilibrium
+q* the constrained (and unconstrained) minimum of U(η_d, ·).
+
+Choices the paper leaves open (see also the MJCF file):
+
+- angles from the upward vertical, base on the floor, centre of mass at mid-link;
+- the equilibrium q* is the configuration on the submanifold with the end effector above
+  the base (x_ee = 0): q* = (π/3, −2π/3, π/3) for the default height;
+- ``initial_state="paper"`` (like Fig. 4): the links at q0 = q* + (0.05, −0.10, 0.15) rad,
+  off the submanifold by x(q0) = (−3.7 cm, 0.10 rad), at rest and held there by the
+  springs (θ0 = q0 + K⁻¹ g(q0)); H(0) = 3.4 J;
+- ``initial_state="random"``: a point of the submanifold a uniform ±0.3 rad along Zᵀ
+  from q*, plus Gaussian noise of std ``reset_noise_scale`` on q, q̇ and θ − (q + K⁻¹g(q)).
+
+Observation (float64, 13): ``q`` [0:3] rad, ``qdot`` [3:6] rad/s, ``theta`` [6:9] rad,
+``theta_dot`` [9:12] rad/s, ``H_d`` [12] J (see ``obs_slices``).
+Action: motor torques τ_m [N m], Box(±torque_limit) (default ±1000 N m).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import ClassVar
+
+import mujoco
+import numpy as np
+import scipy.optimize
+
+from lc_envs.base_env import EnvConfig, LimitCycleEnv
+from lc_envs.constrained_minimum import ConstrainedMinimizer
+from lc_envs.constraints import EndEffectorHeightOrientation, project_to_submanifold
+from lc_envs.potentials import ElasticPotential
+from lc_envs.tasks import LimitCycleTask
+from lc_envs.validation import as_scalar, as_vector
+
+__all__ = ["ElasticArmConfig", "ElasticArmEnv"]
+
+PAPER_START_OFFSET = np.array([0.05, -0.10, 0.15])
+RANDOM_START_SPREAD = 0.3  # rad along the submanifold
+
+
+@dataclasses.dataclass
+class ElasticArmConfig(EnvConfig):
+    """Keyword arguments of ElasticArm-v0 (on top of :class:`~lc_envs.base_env.EnvConfig`).
+
+    Attributes:
+        link_mass: link masses [kg] (None: the MJCF file's, Table I: 5 kg).
+        link_inertia: link inertias about the centre of mass [kg m^2] (None: 0.2).
+        stiffness: joint stiffness K [N m/rad] (None: 200).
+        motor_inertia: motor inertia B [kg m^2] (None: 0.6325).
+        constraint_height: z_d of the end effector [m].
+        constraint_orientation: ψ_d of the end effector [rad].
+        q_star: equilibrium on the submanifold [rad] (None: end effector above the base).
+        eta_d: motor-side set point η_d [rad], alternative to ``q_star``
+            (then q* = q̄_x(η_d)).
+    """
+
+    H_d: float | list = 1.0
+    torque_limit: float | list = 1000.0
+    link_mass: float | list | None = None
+    link_inertia: float | list | None = None
+    stiffness: float | list | None = None
+    motor_inertia: float | list | None = None
+    constraint_height: float = 0.8
+    constraint_orientation: float = 0.0
+    q_star: list | None = None
+    eta_d: list | None = None
+
+    def validate(self) -> None:
+        super().validate()
+        n = 3
+        for name in ("link_mass", "link_inertia", "stiffness", "motor_inertia"):
+            value = getattr(self, name)
+            if value is not None:
+                setattr(self, name, as_vector(value, n, name, low=0.0, low_inclusive=False))
+        self.constraint_height = as_scalar(self.constraint_height, "constraint_height", low=0.0, high=1.2,
+                                           low_inclusive=False)
+        self.constraint_orientation = as_scalar(self.constraint_orientation, "constraint_orientation",
+                                                low=-np.pi, high=np.pi)
+        if self.q_star is not None and self.eta_d is not None:
+            raise ValueError("give q_star or eta_d, not both")
+        if self.q_star is not None:
+            self.q_star = as_vector(self.q_star, n, "q_star")
+        if self.eta_d is not None:
+            self.eta_d = as_vector(self.eta_d, n, "eta_d")
+
+
+class ElasticArmEnv(LimitCycleEnv):
+    """Paper E's elastic-joint arm with the limit-cycle task. See the module docstring."""
+
+    env_id = "lc_envs/ElasticArm-v0"
+    xml_file = "elastic_arm.xml"
+    config_class = ElasticArmConfig
+    link_joints = ("q1", "q2", "q3")
+    rotor_joints = ("theta1", "theta2", "theta3")
+    default_camera_config: ClassVar[dict] = {"distance": 2.8, "elevation": -5.0, "azimuth": 90.0,
+                                             "lookat": np.array([0.0, 0.0, 0.6])}
+
+    _obs_slices: ClassVar[dict[str, slice]] = {
+        "q": slice(0, 3), "qdot": slice(3, 6), "theta": slice(6, 9), "theta_dot": slice(9, 12), "H_d": slice(12, 13),
+    }
+
+    @property
+    def obs_slices(self) -> dict[str, slice]:
+        return dict(self._obs_slices)
+
+    # --- plant ------------------------------------------------------------------------------
+
+    def _apply_plant_overrides(self, model: mujoco.MjModel) -> None:
+        cfg = self.config
+        for i, (link, rotor) in enumerate(zip(self.link_joints, self.rotor_joints)):
+            body = model.jnt_bodyid[model.joint(link).id]
+            if cfg.link_mass is not None:
+                model.body_mass[body] = cfg.link_mass[i]
+            if cfg.link_inertia is not None:
+                model.body_inertia[body] = cfg.link_inertia[i]
+            if cfg.motor_inertia is not None:
+                model.body_inertia[model.jnt_bodyid[model.joint(rotor).id]] = cfg.motor_inertia[i]
+            if cfg.stiffness is not None:
+                model.tendon_stiffness[model.tendon(f"spring{i + 1}").id] = cfg.stiffness[i]
+        self.rotor_qpos = np.array([model.joint(j).qposadr[0] for j in self.rotor_joints])
+        self.rotor_dofs = np.array([model.joint(j).dofadr[0] for j in self.rotor_joints])
+        #: K [N m/rad] and B [kg m^2] of the plant, diagonal entries
+        self.stiffness = np.array([model.tendon_stiffness[model.tendon(f"spring{i + 1}").id] for i in range(3)])
+        self.motor_inertia = np.array([model.body_inertia[model.jnt_bodyid[model.joint(j).id]][1]
+                                       for j in self.rotor_joints])
+
+    def physical_energy(self) -> float:
+        q, qd = self.link_state()
+        theta, theta_dot = self.data.qpos[self.rotor_qpos], self.data.qvel[self.rotor_dofs]
+        spring = theta - q
+        return (self.dynamics.kinetic_energy(q, qd) + self.dynamics.potential_energy(q)
+                + 0.5 * float(theta_dot @ (self.motor_inertia * theta_dot)) + 0.5 * float(spring @ (self.stiffness * spring)))
+
+    def motor_velocity(self) -> np.ndarray:
+        return self.data.qvel[self.rotor_dofs]
+
+    def _state_address(self, key: str) -> tuple[np.ndarray, bool]:
+        return {"q": (self.link_qpos, False), "qdot": (self.link_dofs, True),
+                "theta": (self.rotor_qpos, False), "theta_dot": (self.rotor_dofs, True)}[key]
+
+    # --- task -------------------------------------------------------------------------------
+
+    def _build_task(self) -> LimitCycleTask:
+        cfg = self.config
+        model = self.dynamics
+        constraint = EndEffectorHeightOrientation(model.frame_id("ee"), cfg.constraint_height,
+                                                  cfg.constraint_orientation)
+        q_star = self._equilibrium_above_base(constraint)
+        if cfg.q_star is not None:
+            x = constraint.value(model, cfg.q_star)
+            if np.linalg.norm(x) > 1e-6:
+                raise ValueError(f"q_star must lie on the submanifold x(q) = 0, but x(q_star) = {x.tolist()}")
+            q_star = project_to_submanifold(constraint, model, cfg.q_star)
+        if cfg.eta_d is not None:
+            potential = ElasticPotential(model, self.stiffness, cfg.eta_d)
+            q_star = ConstrainedMinimizer(model, constraint).solve(potential, q_star)
+            eta_d = cfg.eta_d
+        else:
+            eta_d = q_star + model.gravity(q_star) / self.stiffness
+        potential = ElasticPotential(model, self.stiffness, eta_d)
+        hess = potential.hessian(q_star)
+        if np.linalg.eigvalsh(hess).min() <= 0.0:
+            raise ValueError(
+                f"q*={q_star.tolist()} is not a minimum of U(eta_d, q): the springs do not hold the arm there "
+                "(Paper E assumption (5)); choose a stiffer spring or another q_star"
+            )
+        #: η_d [rad], the motor-side set point of Paper E
+        self.eta_d = eta_d
+        return LimitCycleTask(model, constraint, potential, q_star, cfg.schedule)
+
+    def _equilibrium_above_base(self, constraint: EndEffectorHeightOrientation) -> np.ndarray:
+        model = self.dynamics
+        frame = constraint.frame
+
+        def residual(q):
+            return np.append(constraint.value(model, q), model.frame_pose(q, frame)[0][0])
+
+        sol = scipy.optimize.root(residual, np.array([np.pi / 3, -2 * np.pi / 3, np.pi / 3]), tol=1e-13)
+        if not sol.success or np.linalg.norm(residual(sol.x)) > 1e-9:
+            raise ValueError(
+                f"no configuration puts the end effector at height {constraint.height} m with orientation "
+                f"{constraint.orientation} rad above the base; give q_star explicitly"
+            )
+        return sol.x
+
+    # --- initial states ---------------------------------------------------------------------
+
+    def held_motor_position(self, q: np.ndarray) -> np.ndarray:
+        """θ that holds the links at rest at q: K(θ − q) = g(q)."""
+        return q + self.dynamics.gravity(q) / self.stiffness
+
+    def _initial_state(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        qpos, qvel = np.zeros(self.model.nq), np.zeros(self.model.nv)
+        q_star = self.task.q_min
+        if name == "paper":
+            q = q_star + PAPER_START_OFFSET
+            theta = self.held_motor_position(q)
+        elif name == "equilibrium":
+            q, theta = q_star.copy(), self.eta_d.copy()
+        else:
+            rng, sigma = self.np_random, self.config.reset_noise_scale
+            _, jac = self.task.constraint.value_jacobian(self.dynamics, q_star)
+            z = np.linalg.svd(jac)[2][-1]
+            s = rng.uniform(-RANDOM_START_SPREAD, RANDOM_START_SPREAD)
+            q = project_to_submanifold(self.task.constraint, self.dynamics, q_star + s * z)
+            q = q + sigma * rng.standard_normal(3)
+            theta = self.held_motor_position(q) + sigma * rng.standard_normal(3)
+            qvel[self.link_dofs] = sigma * rng.standard_normal(3)
+        qpos[self.link_qpos], qpos[self.rotor_qpos] = q, theta
+        return qpos, qvel

@@ -1,0 +1,35 @@
+"""Shared fixtures: one environment of each kind, and seeded random link states."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import lc_envs  # noqa: F401  (registers the environments)
+
+ENV_IDS = ["lc_envs/ElasticArm-v0", "lc_envs/FrictionArm-v0"]
+
+
+@pytest.fixture(params=ENV_IDS, ids=["elastic", "friction"])
+def env_id(request) -> str:
+    return request.param
+
+
+@pytest.fixture
+def env(env_id):
+    e = gym.make(env_id).unwrapped
+    yield e
+    e.close()
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    return np.random.default_rng(12345)
+
+
+def random_link_states(env, rng: np.random.Generator, count: int, spread: float = 0.4):
+    """(q, q̇) pairs near the task's equilibrium."""
+    q0 = env.task.q_min
+    for _ in range(count):
+        yield q0 + spread * rng.standard_normal(len(q0)), rng.standard_normal(len(q0))
