@@ -1,1 +1,14 @@
-"""Analytic limit-cycle controllers of Papers E and F as policies, and residual RL training."""
+"""Analytic limit-cycle controllers of Papers E and F as policies, and residual RL training.
+
+>>> import gymnasium as gym, lc_envs
+>>> from baselines import make_controller
+>>> env = gym.make("lc_envs/FrictionArm-v0")
+>>> ctrl = make_controller("friction-lc", env)
+>>> obs, _ = env.reset(seed=0); ctrl.reset(obs)
+>>> obs, *_ = env.step(ctrl.act(obs))
+"""
+
+from baselines.policy import AnalyticController
+from baselines.registry import CONTROLLERS, controller_names, make_controller
+
+__all__ = ["CONTROLLERS", "AnalyticController", "controller_names", "make_controller"]

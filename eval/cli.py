@@ -1,13 +1,109 @@
-"""``lc-eval``: evaluate limit-cycle controllers (not yet available)."""
+"""``lc-eval``: simulate limit-cycle controllers and compare them on energy and orbit metrics.
+
+    lc-eval                                   # the quick default scenario
+    lc-eval --list                            # scenarios and controllers
+    lc-eval --scenario friction-paper --out runs/friction-paper
+    lc-eval --env lc_envs/FrictionArm-v0 --controller rigid-lc --controller friction-lc \\
+            --env-kwargs '{"H_d": 0.3}' --episodes 4 --seed 0 --out runs/mine
+
+With ``--env``, every ``--controller`` is one case (named after it) and the episodes start
+from seeded random states near the submanifold (``initial_state="random"``) unless
+``--env-kwargs`` says otherwise; episode k uses seed S + k. Results are written to the
+output directory as they come (see :mod:`eval.runner`), the summary table is printed.
+"""
 
 from __future__ import annotations
 
+import argparse
+import json
 import sys
+from pathlib import Path
+
+from baselines import CONTROLLERS, controller_names
+from eval.scenarios import SCENARIOS, Case, Scenario, get_scenario
+
+__all__ = ["main"]
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="lc-eval", description=__doc__.split("\n\n")[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__.split("\n\n", 1)[1])
+    what = p.add_mutually_exclusive_group()
+    what.add_argument("--scenario", help="run a named scenario (see --list); default: 'default'")
+    what.add_argument("--env", help="environment id for an ad-hoc run, e.g. lc_envs/FrictionArm-v0")
+    what.add_argument("--list", action="store_true", help="list scenarios and controllers, then exit")
+    p.add_argument("--controller", action="append", default=[], help="controller name (repeatable; with --env)")
+    p.add_argument("--env-kwargs", default="{}", help="JSON object of keywords for gym.make (with --env)")
+    p.add_argument("--controller-kwargs", default="{}", help="JSON object of controller options (with --env)")
+    p.add_argument("--episodes", type=int, default=None, help="episodes per case (seeds S, S+1, ...)")
+    p.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
+    p.add_argument("--out", type=Path, default=None, help="output directory (default runs/<scenario>)")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    return p
+
+
+def _json_arg(parser: argparse.ArgumentParser, text: str, name: str) -> dict:
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as err:
+        parser.error(f"{name} is not valid JSON: {err}")
+    if not isinstance(value, dict):
+        parser.error(f"{name} must be a JSON object, got {text!r}")
+    return value
+
+
+def _list() -> str:
+    lines = ["Scenarios:"]
+    for s in SCENARIOS.values():
+        lines.append(f"  {s.name:<24} {s.description}")
+        lines += [f"      case {c.name:<26} {c.controller:<12} {c.env_id}" for c in s.cases[:12]]
+        if len(s.cases) > 12:
+            lines.append(f"      ... {len(s.cases) - 12} more cases")
+    lines.append("Controllers:")
+    for name in sorted(CONTROLLERS):
+        envs = [eid for eid in ("lc_envs/ElasticArm-v0", "lc_envs/FrictionArm-v0") if name in controller_names(eid)]
+        lines.append(f"  {name:<24} {CONTROLLERS[name].__doc__.strip().splitlines()[0]}  [{', '.join(envs)}]")
+    return "\n".join(lines)
+
+
+def _adhoc_scenario(args, parser) -> Scenario:
+    if not args.controller:
+        parser.error("--env needs at least one --controller")
+    env_kwargs = _json_arg(parser, args.env_kwargs, "--env-kwargs")
+    env_kwargs.setdefault("initial_state", "random")
+    ctrl_kwargs = _json_arg(parser, args.controller_kwargs, "--controller-kwargs")
+    cases = tuple(Case(name, args.env, name, env_kwargs, ctrl_kwargs) for name in args.controller)
+    return Scenario(name="adhoc", description=f"{args.env}: {', '.join(args.controller)}", cases=cases)
 
 
 def main(argv: list[str] | None = None) -> int:
-    print("lc-eval: not yet available (the evaluation runner is a planned feature)", file=sys.stderr)
-    return 2
+    parser = _parser()
+    args = parser.parse_args(argv)
+    if args.list:
+        print(_list())
+        return 0
+    if args.env is None and args.controller:
+        parser.error("--controller needs --env")
+    try:
+        scenario = _adhoc_scenario(args, parser) if args.env else get_scenario(args.scenario or "default")
+        episodes = args.episodes if args.episodes is not None else scenario.episodes
+        if episodes < 1:
+            parser.error("--episodes must be >= 1")
+        out_dir = args.out or Path("runs") / scenario.name
+        # heavy imports after argument parsing, so that --help and --list stay fast
+        from eval.report import finish_run
+        from eval.runner import run_cases
+
+        seeds = list(range(args.seed, args.seed + episodes))
+        results = run_cases(scenario.cases, seeds, out_dir, show_progress=not args.quiet)
+        text = finish_run(scenario, results, out_dir, plots=not args.no_plots)
+    except (ValueError, TypeError) as err:
+        print(f"lc-eval: error: {err}", file=sys.stderr)
+        return 2
+    print(text)
+    print(f"\nresults in {out_dir}/")
+    return 0
 
 
 if __name__ == "__main__":

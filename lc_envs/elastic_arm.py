@@ -19,8 +19,8 @@ Choices the paper leaves open (see also the MJCF file):
 - ``initial_state="paper"`` (like Fig. 4): the links at q0 = q* + (0.05, −0.10, 0.15) rad,
   off the submanifold by x(q0) = (−3.7 cm, 0.10 rad), at rest and held there by the
   springs (θ0 = q0 + K⁻¹ g(q0)); H(0) = 3.4 J;
-- ``initial_state="random"``: a point of the submanifold a uniform ±0.3 rad along Zᵀ
-  from q*, plus Gaussian noise of std ``reset_noise_scale`` on q, q̇ and θ − (q + K⁻¹g(q)).
+- ``initial_state="random"``: a point of the submanifold 0.1 to 0.3 rad (uniform, either
+  direction) along Zᵀ from q*, plus Gaussian noise of std ``reset_noise_scale`` on q, q̇ and θ − (q + K⁻¹g(q)).
 
 Observation (float64, 13): ``q`` [0:3] rad, ``qdot`` [3:6] rad/s, ``theta`` [6:9] rad,
 ``theta_dot`` [9:12] rad/s, ``H_d`` [12] J (see ``obs_slices``).
@@ -46,7 +46,7 @@ from lc_envs.validation import as_scalar, as_vector
 __all__ = ["ElasticArmConfig", "ElasticArmEnv"]
 
 PAPER_START_OFFSET = np.array([0.05, -0.10, 0.15])
-RANDOM_START_SPREAD = 0.3  # rad along the submanifold
+RANDOM_START_ALONG = (0.1, 0.3)  # rad along the submanifold, either direction
 
 
 @dataclasses.dataclass
@@ -212,7 +212,7 @@ class ElasticArmEnv(LimitCycleEnv):
             rng, sigma = self.np_random, self.config.reset_noise_scale
             _, jac = self.task.constraint.value_jacobian(self.dynamics, q_star)
             z = np.linalg.svd(jac)[2][-1]
-            s = rng.uniform(-RANDOM_START_SPREAD, RANDOM_START_SPREAD)
+            s = rng.choice([-1.0, 1.0]) * rng.uniform(*RANDOM_START_ALONG)
             q = project_to_submanifold(self.task.constraint, self.dynamics, q_star + s * z)
             q = q + sigma * rng.standard_normal(3)
             theta = self.held_motor_position(q) + sigma * rng.standard_normal(3)

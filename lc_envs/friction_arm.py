@@ -12,14 +12,15 @@ Choices the paper leaves open:
 
 - q_d = (0, −0.15, 0, −1.3, 0, 0) rad: upper arm hanging slightly abducted, forearm
   pointing forward (a handshake posture; q_d,1 = 0 as in the paper);
-- default friction f_v = 0.3 N m s/rad and f_c = 0.3 N m on every joint, a level at which
+- default friction f_v = 0.25 N m s/rad and f_c = 0.25 N m on every joint, a level at which
   the uncompensated controller with K_H = 5 s/rad² cannot sustain the oscillation at
   H_d = 0.2 J while the adaptive one can (README, friction sweep);
 - ``initial_state="paper"``: displaced along the submanifold by s0 = 0.1 rad
   (½ k_n s0² = 0.2 J), and off it by 0.05 rad in every constraint coordinate (the
   smallest joint offset that does it, orthogonal to Z), at rest; H(0) = 0.40 J;
-- ``initial_state="random"``: a uniform ±0.15 rad along the submanifold plus Gaussian
-  noise of std ``reset_noise_scale`` on q and q̇.
+- ``initial_state="random"``: 0.08 to 0.15 rad (uniform, either direction) along the
+  submanifold, so that the arm starts with ½ k_n s² ≥ 0.13 J and is not held by stiction,
+  plus Gaussian noise of std ``reset_noise_scale`` on q and q̇.
 
 Observation (float64, 13): ``q`` [0:6] rad, ``qdot`` [6:12] rad/s, ``H_d`` [12] J.
 Action: joint torques τ [N m], Box(±torque_limit) (default ±100 N m).
@@ -46,7 +47,7 @@ DEFAULT_Q_D = (0.0, -0.15, 0.0, -1.3, 0.0, 0.0)
 ELBOW = 3  # index of q4, the joint coupled to q1
 PAPER_START_ALONG = 0.1  # rad along the submanifold
 PAPER_START_OFF = 0.05  # rad in every constraint coordinate
-RANDOM_START_SPREAD = 0.15  # rad along the submanifold
+RANDOM_START_ALONG = (0.08, 0.15)  # rad along the submanifold, either direction
 
 
 @dataclasses.dataclass
@@ -55,8 +56,8 @@ class FrictionArmConfig(EnvConfig):
 
     Attributes:
         mass_scale: factor on every link mass and inertia of the plant (one or six, > 0).
-        viscous_friction: f_v [N m s/rad], one or six values >= 0 (None: 0.3).
-        coulomb_friction: f_c [N m], one or six values >= 0 (None: 0.3).
+        viscous_friction: f_v [N m s/rad], one or six values >= 0 (None: 0.25).
+        coulomb_friction: f_c [N m], one or six values >= 0 (None: 0.25).
         q_d: desired configuration [rad], six values.
         coupling: the factor c of q_c = c (q1 − q_d,1) on the elbow [rad/rad].
         k_n: stiffness of the virtual potential [N m/rad].
@@ -155,7 +156,8 @@ class FrictionArmEnv(LimitCycleEnv):
             q = q_d.copy()
         else:
             rng, sigma = self.np_random, self.config.reset_noise_scale
-            q = q_d + rng.uniform(-RANDOM_START_SPREAD, RANDOM_START_SPREAD) * z + sigma * rng.standard_normal(6)
+            along = rng.choice([-1.0, 1.0]) * rng.uniform(*RANDOM_START_ALONG)
+            q = q_d + along * z + sigma * rng.standard_normal(6)
             qvel[self.link_dofs] = sigma * rng.standard_normal(6)
         qpos[self.link_qpos] = q
         return qpos, qvel

@@ -40,6 +40,10 @@ class QuadraticPotential:
     def hessian(self, q: np.ndarray) -> np.ndarray:
         return self._hessian
 
+    def for_model(self, model: RigidBodyModel) -> QuadraticPotential:
+        """The same potential seen through another model (it depends on none)."""
+        return self
+
 
 class ElasticPotential:
     """U(η, q) = U_g(q) + ½ (η − q)ᵀ K (η − q) for a given rest position η.
@@ -67,3 +71,7 @@ class ElasticPotential:
 
     def hessian(self, q: np.ndarray) -> np.ndarray:
         return self.model.gravity_jacobian(q) + self._k
+
+    def for_model(self, model: RigidBodyModel) -> ElasticPotential:
+        """The same springs and rest position with another model's gravity."""
+        return ElasticPotential(model, self.stiffness, self.eta)

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lc_envs.constrained_minimum import ConstrainedMinimizer
 from lc_envs.constraints import Constraint
 from lc_envs.dynamics import RigidBodyModel
 from lc_envs.nullspace import NullspaceDecomposition, NullspaceTerms
@@ -66,6 +67,18 @@ class LimitCycleTask:
         x = constraint.value(model, self.q_min)
         if np.linalg.norm(x) > 1e-8:
             raise ValueError(f"the potential's minimum q̄={self.q_min.tolist()} is off the submanifold: x={x.tolist()}")
+
+    def on_model(self, model: RigidBodyModel) -> tuple[object, np.ndarray, float]:
+        """The potential, its constrained minimum q̄ and U(q̄) as another model sees them.
+
+        A controller with a perturbed model computes its energy with its own gravity (Paper E)
+        and its own constrained minimum; for a model-free potential (Paper F) nothing changes.
+        """
+        if model is self.model:
+            return self.potential, self.q_min, self.U_min
+        potential = self.potential.for_model(model)
+        q_min = ConstrainedMinimizer(model, self.constraint).solve(potential, self.q_min)
+        return potential, q_min, potential.value(q_min)
 
     def potential_energy(self, q: np.ndarray) -> float:
         """U(q) − U(q̄) [J]."""

@@ -33,7 +33,7 @@
   </visual>
 
   <default>
-    <joint type="hinge" damping="0.3" frictionloss="0.3" armature="0"/>
+    <joint type="hinge" damping="0.25" frictionloss="0.25" armature="0"/>
     <geom contype="0" conaffinity="0" density="0" rgba="0.7 0.7 0.75 1"/>
     <default class="limb">
       <geom type="capsule" size="0.035" rgba="0.35 0.5 0.7 1"/>

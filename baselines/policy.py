@@ -1,0 +1,110 @@
+"""Analytic controllers as policies: sampled-data dynamic state feedback.
+
+Every controller has an internal state ξ (possibly empty) and is described by
+ξ̇ = f(ξ, plant state), u = h(ξ, plant state). Sampled with the environment's control period
+Δt: at each tick ``act(obs)`` returns u_k = h(ξ_k, obs_k), which the environment holds
+(zero-order hold), and then advances ξ_{k+1} = ξ_k + Δt f(ξ_k, obs_k) (explicit Euler unless a
+controller says otherwise). As Δt → 0 the closed loop tends to the continuous one.
+
+The interface is the one Stable-Baselines3 uses for its policies, so ``evaluate_policy``
+and lc-eval treat analytic and learned policies alike:
+
+- ``reset(obs)`` starts an episode (initializes ξ from the first observation);
+- ``act(obs)`` is one control tick for a single observation;
+- ``predict(obs, state=None, episode_start=None, deterministic=True)`` accepts a batch of
+  observations from a vectorized environment, keeps one internal state per sub-environment
+  and resets it where ``episode_start`` is true.
+"""
+
+from __future__ import annotations
+
+import copy
+from abc import ABC, abstractmethod
+from typing import Any
+
+import numpy as np
+
+from lc_envs.base_env import LimitCycleEnv
+
+__all__ = ["AnalyticController"]
+
+
+class AnalyticController(ABC):
+    """Base class of the analytic limit-cycle controllers.
+
+    Args:
+        env: the environment (wrapped or not); the controller reads its task, its control
+            period and observation layout, and its Pinocchio model (nominal, or perturbed
+            through ``model_mass_scale``).
+        model_mass_scale: factor on the link masses and inertias of the controller's model
+            (one or per link); 1 is the plant's nominal model.
+    """
+
+    #: registry name
+    name: str = ""
+
+    def __init__(self, env, model_mass_scale: float | list[float] = 1.0):
+        base: LimitCycleEnv = env.unwrapped
+        if not isinstance(base, LimitCycleEnv):
+            raise TypeError(f"{type(self).__name__} needs an lc_envs environment, got {type(base).__name__}")
+        self.env_id = base.env_id
+        self.dt = base.control_dt
+        self.obs_slices = base.obs_slices
+        self.action_low = base.action_space.low.astype(np.float64)
+        self.action_high = base.action_space.high.astype(np.float64)
+        self.model = base.dynamics if np.all(np.asarray(model_mass_scale) == 1.0) else \
+            base.dynamics.perturbed(model_mass_scale)
+        self.model_mass_scale = model_mass_scale
+        self._batch: list[AnalyticController] = []
+
+    # --- one episode, one observation -----------------------------------------------------
+
+    @abstractmethod
+    def reset(self, obs: np.ndarray) -> None:
+        """Initialize the internal state from the first observation of an episode."""
+
+    @abstractmethod
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        """Motor torques [N m] for this tick; advances the internal state by one period."""
+
+    def diagnostics(self) -> dict[str, Any]:
+        """Controller-internal quantities of the last tick, for logging and plots."""
+        return {}
+
+    # --- Stable-Baselines3 policy interface -------------------------------------------------
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        """SB3-style prediction for one observation (obs_dim,) or a batch (n_envs, obs_dim)."""
+        obs = np.asarray(observation, dtype=np.float64)
+        single = obs.ndim == 1
+        batch = obs[None] if single else obs
+        starts = np.zeros(len(batch), bool) if episode_start is None else np.asarray(episode_start, bool).reshape(-1)
+        while len(self._batch) < len(batch):  # one controller state per sub-environment
+            starts[len(self._batch)] = True
+            self._batch.append(self._fresh_copy())
+        actions = np.empty((len(batch), len(self.action_low)), dtype=np.float32)
+        for i, o in enumerate(batch):
+            ctrl = self._batch[i]
+            if starts[i]:
+                ctrl.reset(o)
+            actions[i] = ctrl.act(o)
+        return (actions[0] if single else actions), state
+
+    def _fresh_copy(self) -> AnalyticController:
+        # models and scratch data are shared (used one call at a time); reset() allocates
+        # the internal state anew
+        clone = copy.copy(self)
+        clone._batch = []
+        return clone
+
+    # --- helpers ----------------------------------------------------------------------------
+
+    def split(self, obs: np.ndarray) -> dict[str, np.ndarray]:
+        """The observation as named parts (``q``, ``qdot``, ..., ``H_d``)."""
+        return {k: obs[s] for k, s in self.obs_slices.items()}

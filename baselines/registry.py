@@ -1,0 +1,44 @@
+"""Controllers by name: ``make_controller(name, env, **overrides)``.
+
+Defaults come from :mod:`baselines.gains` for the environment at hand; keyword overrides
+replace single gains or options. Unknown names, unknown options and invalid gains raise a
+clear error.
+"""
+
+from __future__ import annotations
+
+import inspect
+from typing import Any
+
+from baselines.friction import FrictionCompensatedController
+from baselines.gains import DEFAULT_GAINS
+from baselines.policy import AnalyticController
+from baselines.rigid import RigidLimitCycleController
+from lc_envs.validation import check_keys
+
+__all__ = ["CONTROLLERS", "make_controller", "controller_names"]
+
+CONTROLLERS: dict[str, type[AnalyticController]] = {
+    cls.name: cls for cls in (RigidLimitCycleController, FrictionCompensatedController)
+}
+
+
+def controller_names(env_id: str | None = None) -> list[str]:
+    """Registered controller names (those with defaults for ``env_id`` if given)."""
+    if env_id is None:
+        return sorted(CONTROLLERS)
+    return sorted(name for (eid, name) in DEFAULT_GAINS if eid == env_id)
+
+
+def make_controller(name: str, env, **overrides: Any) -> AnalyticController:
+    """Build controller ``name`` for ``env`` with its default gains, updated by ``overrides``."""
+    if name not in CONTROLLERS:
+        raise ValueError(f"unknown controller {name!r}; available: {', '.join(sorted(CONTROLLERS))}")
+    env_id = env.unwrapped.env_id
+    if (env_id, name) not in DEFAULT_GAINS:
+        raise ValueError(f"controller {name!r} does not apply to {env_id}; "
+                         f"available there: {', '.join(controller_names(env_id))}")
+    cls = CONTROLLERS[name]
+    accepted = [p for p in inspect.signature(cls.__init__).parameters if p not in ("self", "env")]
+    check_keys(overrides, accepted, f"option(s) for controller {name!r}")
+    return cls(env, **{**DEFAULT_GAINS[(env_id, name)], **overrides})

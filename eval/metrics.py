@@ -1,0 +1,90 @@
+"""Episode metrics. Names are part of the output contract (``episodes.jsonl``).
+
+Final window: the last ``FINAL_WINDOW`` = 20 % of the episode (of each constant-H_d segment
+for the per-phase metrics). Units in brackets.
+
+- ``energy_rmse`` [J]: RMS of H − H_d over the final window.
+- ``H_final_mean`` [J]: mean of H over the final window.
+- ``constraint_rmse`` [units of x: rad for FrictionArm; m and rad mixed for ElasticArm]:
+  RMS of ‖x‖ over the final window.
+- ``convergence_time`` [s]: the earliest time after which |H − H_d| ≤ max(5 % H_d, 5 mJ) and
+  ‖x‖ ≤ 5e-3 hold for the rest of the episode; null if they do not hold at the end.
+- ``torque_sq_integral`` [N² m² s]: ∫ ‖u‖² dt of the applied torques.
+- ``motor_work_pos`` [J]: ∫ max(0, uᵀω_motor) dt, the positive mechanical work of the motors.
+- ``peak_torque`` [N m]: max_t,i |u_i|.
+- ``phases``: one entry per constant-H_d segment of the schedule, with ``H_d``, ``start``,
+  ``stop`` [s] and ``energy_rmse``, ``H_final_mean``, ``constraint_rmse`` over that segment's
+  final window.
+- ``ke_constraint_settle_time`` [s]: the time after which the constraint-space kinetic
+  energy ½ ẋᵀΛxẋ stays below 1 % of its peak over the episode (Paper E Figs. 7-8); the
+  nullspace part ½ Λn v² oscillates with the motion, so it is plotted, not scored.
+- ``diverged`` (bool) and ``truncation_reason``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from eval.trajectory import Trajectory
+from lc_envs.schedule import EnergySchedule
+
+__all__ = ["FINAL_WINDOW", "episode_metrics", "METRIC_NAMES"]
+
+FINAL_WINDOW = 0.2
+ENERGY_TOL_REL, ENERGY_TOL_ABS, CONSTRAINT_TOL = 0.05, 0.005, 5e-3
+KE_SETTLE_FRACTION = 0.01
+
+#: scalar metrics every episode has (null where undefined)
+METRIC_NAMES = ("energy_rmse", "H_final_mean", "constraint_rmse", "convergence_time", "torque_sq_integral",
+                "motor_work_pos", "peak_torque", "ke_constraint_settle_time")
+
+
+def _window(t: np.ndarray, start: float, stop: float) -> np.ndarray:
+    """Mask of the final FINAL_WINDOW fraction of [start, stop]."""
+    return (t >= stop - FINAL_WINDOW * (stop - start) - 1e-12) & (t <= stop + 1e-12)
+
+
+def _window_metrics(traj: Trajectory, mask: np.ndarray) -> dict[str, float]:
+    h, h_d = traj.H[mask], traj.H_d[mask]
+    xnorm2 = np.sum(traj.x[mask] ** 2, axis=1)
+    return {
+        "energy_rmse": float(np.sqrt(np.mean((h - h_d) ** 2))),
+        "H_final_mean": float(np.mean(h)),
+        "constraint_rmse": float(np.sqrt(np.mean(xnorm2))),
+    }
+
+
+def _last_violation_time(t: np.ndarray, ok: np.ndarray) -> float | None:
+    """Earliest time from which ``ok`` holds until the end; None if it fails at the end."""
+    if not ok[-1]:
+        return None
+    bad = np.flatnonzero(~ok)
+    return float(t[0] if len(bad) == 0 else t[bad[-1] + 1])
+
+
+def episode_metrics(traj: Trajectory) -> dict[str, Any]:
+    """All metrics of one episode (see the module docstring)."""
+    t = traj.t
+    end = float(t[-1])
+    out: dict[str, Any] = {"diverged": bool(traj.truncation_reason and traj.truncation_reason.startswith("diverged")),
+                           "truncation_reason": traj.truncation_reason}
+    out.update(_window_metrics(traj, _window(t, float(t[0]), end)))
+    tol_h = np.maximum(ENERGY_TOL_REL * traj.H_d, ENERGY_TOL_ABS)
+    ok = (np.abs(traj.H - traj.H_d) <= tol_h) & (np.linalg.norm(traj.x, axis=1) <= CONSTRAINT_TOL)
+    out["convergence_time"] = _last_violation_time(t, ok)
+    out["torque_sq_integral"] = traj.torque_sq_integral
+    out["motor_work_pos"] = traj.motor_work_pos
+    out["peak_torque"] = traj.peak_torque
+    ke = traj.ke_constraint
+    out["ke_constraint_settle_time"] = _last_violation_time(t, ke <= KE_SETTLE_FRACTION * ke.max()) \
+        if ke.max() > 0 else float(t[0])
+    phases = []
+    for start, stop, h_d in EnergySchedule(traj.schedule).segments(end):
+        mask = _window(t, start, stop)
+        if mask.sum() >= 2:
+            phases.append({"H_d": h_d, "start": start, "stop": stop, **_window_metrics(traj, mask)})
+    out["phases"] = phases
+    return out
+

@@ -1,0 +1,178 @@
+"""Named sets of evaluation cases (``lc-eval --scenario NAME``), with the expectations they check.
+
+A case is one (environment, keywords, controller, options) combination, run for a list of
+seeds; an expectation is a named check of the per-case summary (means over seeds) that
+the runner evaluates and reports in ``summary.json``/``summary.md``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+__all__ = ["Case", "Check", "Scenario", "Sweep", "SCENARIOS", "get_scenario"]
+
+
+@dataclass(frozen=True)
+class Case:
+    """One evaluated configuration.
+
+    Attributes:
+        name: case name (unique in its scenario; part of the output contract).
+        env_id: Gymnasium id.
+        controller: registry name of the controller.
+        env_kwargs: keywords for ``gym.make``.
+        controller_kwargs: overrides for ``baselines.make_controller``.
+        record_hz: recorded samples per simulated second (metrics use the recorded series).
+        sweep_value: the swept parameter's value, in a sweep scenario.
+        group: the line this case belongs to in a sweep plot (default: the controller).
+    """
+
+    name: str
+    env_id: str
+    controller: str
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+    controller_kwargs: dict[str, Any] = field(default_factory=dict)
+    record_hz: float = 1000.0
+    sweep_value: float | None = None
+    group: str | None = None
+
+    @property
+    def label(self) -> str:
+        return self.group or self.controller
+
+
+@dataclass(frozen=True)
+class Check:
+    """An expectation on the summary: ``test(summary_by_case) -> (passed, measured text)``."""
+
+    description: str
+    test: Callable[[dict[str, dict[str, Any]]], tuple[bool, str]]
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A scenario whose cases vary one parameter: plotted as metric against parameter."""
+
+    parameter: str
+    metrics: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    description: str
+    cases: tuple[Case, ...]
+    episodes: int = 1
+    checks: tuple[Check, ...] = ()
+    sweep: Sweep | None = None
+
+
+def _mean(summary: dict[str, dict[str, Any]], case: str, metric: str) -> float:
+    return summary[case]["metrics"][metric]["mean"]
+
+
+def _check(description: str, fn: Callable[[Callable[[str, str], float]], tuple[bool, str]]) -> Check:
+    return Check(description, lambda summary: fn(lambda case, metric: _mean(summary, case, metric)))
+
+
+# --- Paper F Sec. IV in simulation ----------------------------------------------------------
+
+FRICTION_H_D = 0.2
+#: three moderate pushes at the palm, as a person's push (Fig. 6/7): energy jumps of the order of H_d
+FRICTION_PUSHES = (
+    {"time": 15.0, "site": "palm", "impulse": [1.0, 0.0, 0.0]},
+    {"time": 25.0, "site": "palm", "impulse": [-1.0, 0.0, 0.0]},
+    {"time": 35.0, "site": "palm", "impulse": [0.0, 0.0, 0.6]},
+)
+FRICTION_PAPER_ENV = {"H_d": FRICTION_H_D, "episode_seconds": 60.0, "pushes": list(FRICTION_PUSHES)}
+#: controller model error of the mismatch case: every link mass (and inertia) +20 %
+MISMATCH_MASS_SCALE = 1.2
+
+_F = "lc_envs/FrictionArm-v0"
+FRICTION_PAPER = Scenario(
+    name="friction-paper",
+    description=(
+        "Paper F Sec. IV in simulation: FrictionArm with viscous and Coulomb friction, K_H = 5 s/rad^2, "
+        "H_d = 0.2 J, 60 s episodes with pushes at the palm at 15, 25 and 35 s; final window 48-60 s"
+    ),
+    cases=(
+        Case("uncompensated", _F, "rigid-lc", FRICTION_PAPER_ENV),
+        Case("compensated", _F, "friction-lc", FRICTION_PAPER_ENV),
+        Case("compensated-mismatch", _F, "friction-lc", FRICTION_PAPER_ENV,
+             {"model_mass_scale": MISMATCH_MASS_SCALE}),
+        Case("compensated-projection", _F, "friction-lc", FRICTION_PAPER_ENV, {"projection": True}),
+    ),
+    checks=(
+        _check("uncompensated: H_final_mean <= 0.5 H_d (Fig. 6, no sustained oscillation)",
+               lambda m: (m("uncompensated", "H_final_mean") <= 0.5 * FRICTION_H_D,
+                          f"H_final_mean = {m('uncompensated', 'H_final_mean'):.4f} J")),
+        _check("compensated: energy_rmse <= 0.05 H_d (Fig. 7/8)",
+               lambda m: (m("compensated", "energy_rmse") <= 0.05 * FRICTION_H_D,
+                          f"energy_rmse = {m('compensated', 'energy_rmse'):.5f} J")),
+        _check("compensated: constraint_rmse <= 1e-3 rad",
+               lambda m: (m("compensated", "constraint_rmse") <= 1e-3,
+                          f"constraint_rmse = {m('compensated', 'constraint_rmse'):.2e} rad")),
+        _check("compensated-mismatch: |H_final_mean - H_d| <= 0.25 H_d",
+               lambda m: (abs(m("compensated-mismatch", "H_final_mean") - FRICTION_H_D) <= 0.25 * FRICTION_H_D,
+                          f"H_final_mean = {m('compensated-mismatch', 'H_final_mean'):.4f} J")),
+        _check("compensated-mismatch: energy_rmse larger than compensated",
+               lambda m: (m("compensated-mismatch", "energy_rmse") > m("compensated", "energy_rmse"),
+                          f"{m('compensated-mismatch', 'energy_rmse'):.5f} J vs {m('compensated', 'energy_rmse'):.5f} J")),
+    ),
+)
+
+BIG_PUSH_ENV = {"H_d": FRICTION_H_D, "episode_seconds": 40.0,
+                "pushes": [{"time": 15.0, "site": "palm", "impulse": [0.0, 0.0, 2.0]}]}
+FRICTION_BIGPUSH = Scenario(
+    name="friction-bigpush",
+    description=(
+        "Beyond the paper: one large push (2 N s up at the palm at 15 s, H jumps to ~5 J = 25 H_d); the pure "
+        "adaptive law against the projection of the friction estimate onto the dissipative set"
+    ),
+    cases=(
+        Case("pure", _F, "friction-lc", BIG_PUSH_ENV),
+        Case("projection", _F, "friction-lc", BIG_PUSH_ENV, {"projection": True}),
+    ),
+    checks=(
+        _check("projection: back at H_d after the push (|H_final_mean - H_d| <= 0.05 H_d)",
+               lambda m: (abs(m("projection", "H_final_mean") - FRICTION_H_D) <= 0.05 * FRICTION_H_D,
+                          f"H_final_mean = {m('projection', 'H_final_mean'):.4f} J")),
+    ),
+)
+
+FRICTION_LEVELS = (0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.5)
+FRICTION_SWEEP = Scenario(
+    name="friction-sweep",
+    description=(
+        "Where Paper F's regime exists: FrictionArm with f_v = f_c = f on every joint, H_d = 0.2 J, 40 s from the "
+        "paper start without pushes; H_final_mean of rigid-lc and friction-lc against f"
+    ),
+    cases=tuple(
+        Case(f"{ctrl}-f{f:g}", _F, ctrl, {"H_d": FRICTION_H_D, "episode_seconds": 40.0, "viscous_friction": f,
+                                         "coulomb_friction": f}, sweep_value=f)
+        for ctrl in ("rigid-lc", "friction-lc") for f in FRICTION_LEVELS
+    ),
+    sweep=Sweep("friction level f_v = f_c [N m s/rad, N m]", ("H_final_mean", "constraint_rmse")),
+)
+
+# --- the quick default run -------------------------------------------------------------------
+
+DEFAULT = Scenario(
+    name="default",
+    description="Quick look: each environment with its analytic controllers, short episodes from seeded random starts",
+    cases=(
+        Case("frictionarm-rigid-lc", _F, "rigid-lc", {"episode_seconds": 10.0, "initial_state": "random"}),
+        Case("frictionarm-friction-lc", _F, "friction-lc", {"episode_seconds": 10.0, "initial_state": "random"}),
+    ),
+    episodes=2,
+)
+
+SCENARIOS: dict[str, Scenario] = {s.name: s for s in (DEFAULT, FRICTION_PAPER, FRICTION_BIGPUSH, FRICTION_SWEEP)}
+
+
+def get_scenario(name: str) -> Scenario:
+    if name not in SCENARIOS:
+        raise ValueError(f"unknown scenario {name!r}; available: {', '.join(sorted(SCENARIOS))}")
+    return SCENARIOS[name]

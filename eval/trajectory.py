@@ -1,0 +1,108 @@
+"""One simulated episode: run a policy in an environment and record its time series.
+
+The recorder samples every control step (or every k-th step for very short control
+periods, at most ``record_hz`` samples per second) and keeps, per sample: time [s], H and
+H_d [J], the constraint coordinates x, the link angles q [rad], the applied motor torques u
+[N m], the motor power uᵀω [W] and the kinetic-energy split ½ ẋᵀΛxẋ, ½ Λn v² [J] of the
+plant's (nominal) model. Effort integrals use every control step, not only the samples.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+__all__ = ["Trajectory", "rollout"]
+
+
+@dataclass
+class Trajectory:
+    """Recorded time series of one episode (arrays over samples) and the run's totals."""
+
+    t: np.ndarray
+    H: np.ndarray
+    H_d: np.ndarray
+    x: np.ndarray
+    q: np.ndarray
+    u: np.ndarray
+    motor_power: np.ndarray
+    ke_constraint: np.ndarray
+    ke_nullspace: np.ndarray
+    #: ∫ ‖u‖² dt [N² m² s], ∫ max(0, uᵀω) dt [J] and max |u_i| [N m], over every control step
+    torque_sq_integral: float
+    motor_work_pos: float
+    peak_torque: float
+    steps: int
+    episode_seconds: float
+    truncation_reason: str | None
+    wall_seconds: float
+    schedule: list[list[float]] = field(default_factory=list)
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The time series, for ``np.savez``."""
+        return {k: getattr(self, k) for k in ("t", "H", "H_d", "x", "q", "u", "motor_power",
+                                               "ke_constraint", "ke_nullspace")}
+
+
+def rollout(env, policy, seed: int | None, record_hz: float = 1000.0, progress=None,
+            reset_options: dict[str, Any] | None = None) -> Trajectory:
+    """Run one episode of ``policy`` (with ``reset(obs)`` and ``act(obs)``) in ``env``.
+
+    Args:
+        env: an lc_envs environment (wrapped or not); it is reset with ``seed``.
+        policy: the controller or policy adapter.
+        seed: the episode's seed.
+        record_hz: at most this many recorded samples per simulated second.
+        progress: optional callable(steps_done) called every 1000 steps (progress bars).
+        reset_options: passed to ``env.reset``.
+    """
+    base = env.unwrapped
+    dt = base.control_dt
+    every = max(1, int(round(1.0 / (record_hz * dt))))
+    start = time.perf_counter()
+    obs, info = env.reset(seed=seed, options=reset_options)
+    policy.reset(obs)
+    nullspace = base.task.nullspace
+    rows: dict[str, list] = {k: [] for k in ("t", "H", "H_d", "x", "q", "u", "motor_power", "ke_constraint",
+                                             "ke_nullspace")}
+    u_prev = np.zeros(base.action_space.shape)
+
+    def record(info, u):
+        q, qd = base.link_state()
+        dec = nullspace.evaluate(q, qd, gamma=False)
+        ke_x, ke_n = dec.kinetic_energy_split()
+        for key, value in (("t", info["time"]), ("H", info["H"]), ("H_d", info["H_d"]), ("x", info["x"]),
+                           ("q", q), ("u", u), ("motor_power", info["motor_power"]), ("ke_constraint", ke_x),
+                           ("ke_nullspace", ke_n)):
+            rows[key].append(value)
+
+    record(info, u_prev)
+    sq, work, peak = 0.0, 0.0, 0.0
+    steps, reason = 0, None
+    while True:
+        action = policy.act(obs)
+        obs, _, terminated, truncated, info = env.step(action)
+        steps += 1
+        if "H" not in info:  # diverged: the step carries no task terms
+            reason = info.get("truncation_reason")
+            break
+        u = base.data.ctrl.copy()  # the applied (clipped) torques
+        sq += float(u @ u) * dt
+        work += max(0.0, info["motor_power"]) * dt
+        peak = max(peak, float(np.abs(u).max()))
+        if steps % every == 0 or terminated or truncated:
+            record(info, u)
+        if progress is not None and steps % 1000 == 0:
+            progress(1000)
+        if terminated or truncated:
+            reason = info.get("truncation_reason")
+            break
+    if progress is not None:
+        progress(steps % 1000)
+    arrays = {k: np.asarray(v, dtype=float) for k, v in rows.items()}
+    return Trajectory(**arrays, torque_sq_integral=sq, motor_work_pos=work, peak_torque=peak, steps=steps,
+                      episode_seconds=base.config.episode_seconds, truncation_reason=reason,
+                      wall_seconds=time.perf_counter() - start, schedule=base.task.schedule.as_list())

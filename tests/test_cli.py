@@ -1,0 +1,63 @@
+"""The command-line tools, run as a user runs them: in a subprocess, reading the files they write."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+from eval.metrics import METRIC_NAMES
+
+
+def _run(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", *args], capture_output=True, text=True, cwd=cwd, timeout=600)
+
+
+def test_lc_eval_adhoc_run_writes_episodes_summary_and_plots(tmp_path):
+    out = tmp_path / "run"
+    proc = _run("eval.cli", "--env", "lc_envs/FrictionArm-v0", "--controller", "friction-lc", "--controller",
+                "rigid-lc", "--episodes", "2", "--seed", "3", "--env-kwargs", '{"episode_seconds": 0.3}',
+                "--out", str(out), "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    lines = [json.loads(line) for line in (out / "episodes.jsonl").read_text().splitlines()]
+    assert [(r["case"], r["seed"]) for r in lines] == [("friction-lc", 3), ("friction-lc", 4), ("rigid-lc", 3),
+                                                       ("rigid-lc", 4)]
+    for rec in lines:
+        assert rec["env"] == "lc_envs/FrictionArm-v0" and rec["env_kwargs"]["initial_state"] == "random"
+        assert set(METRIC_NAMES) <= set(rec["metrics"])
+        assert rec["steps"] == 300
+    summary = json.loads((out / "summary.json").read_text())
+    stats = summary["cases"]["friction-lc"]["metrics"]["energy_rmse"]
+    assert stats["n"] == 2 and stats["mean"] is not None and stats["std"] is not None
+    md = (out / "summary.md").read_text()
+    assert "| friction-lc | friction-lc | 2 |" in md
+    assert "| friction-lc |" in proc.stdout  # the table is printed
+    for name in ("friction-lc.png", "rigid-lc.png", "energy.png"):
+        assert (out / "plots" / name).stat().st_size > 10_000
+
+
+def test_lc_eval_list_and_errors(tmp_path):
+    proc = _run("eval.cli", "--list")
+    assert proc.returncode == 0
+    for name in ("friction-paper", "default", "rigid-lc", "friction-lc"):
+        assert name in proc.stdout
+    proc = _run("eval.cli", "--scenario", "nope", "--out", str(tmp_path))
+    assert proc.returncode == 2 and "unknown scenario" in proc.stderr
+    proc = _run("eval.cli", "--env", "lc_envs/FrictionArm-v0", "--controller", "pid", "--out", str(tmp_path))
+    assert proc.returncode == 2 and "unknown controller" in proc.stderr
+    proc = _run("eval.cli", "--env", "lc_envs/FrictionArm-v0", "--controller", "rigid-lc", "--env-kwargs", "{oops",
+                "--out", str(tmp_path))
+    assert proc.returncode == 2 and "not valid JSON" in proc.stderr
+    proc = _run("eval.cli", "--env", "lc_envs/FrictionArm-v0", "--controller", "rigid-lc", "--env-kwargs",
+                '{"H_d": -1}', "--out", str(tmp_path))
+    assert proc.returncode == 2 and "H_d" in proc.stderr
+
+
+def test_lc_eval_help():
+    proc = _run("eval.cli", "--help")
+    assert proc.returncode == 0 and "usage" in proc.stdout.lower() and "--scenario" in proc.stdout
+
+
+def test_lc_train_says_not_yet_available():
+    proc = _run("baselines.train_cli")
+    assert proc.returncode != 0 and "not yet available" in proc.stderr
