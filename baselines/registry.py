@@ -10,6 +10,8 @@ from __future__ import annotations
 import inspect
 from typing import Any
 
+from baselines.cascaded import CascadedController
+from baselines.elastic import ElasticLimitCycleController
 from baselines.friction import FrictionCompensatedController
 from baselines.gains import DEFAULT_GAINS
 from baselines.policy import AnalyticController
@@ -19,7 +21,8 @@ from lc_envs.validation import check_keys
 __all__ = ["CONTROLLERS", "make_controller", "controller_names"]
 
 CONTROLLERS: dict[str, type[AnalyticController]] = {
-    cls.name: cls for cls in (RigidLimitCycleController, FrictionCompensatedController)
+    cls.name: cls for cls in (RigidLimitCycleController, FrictionCompensatedController, ElasticLimitCycleController,
+                              CascadedController)
 }
 
 

@@ -12,9 +12,11 @@ for the per-phase metrics). Units in brackets.
 - ``torque_sq_integral`` [N² m² s]: ∫ ‖u‖² dt of the applied torques.
 - ``motor_work_pos`` [J]: ∫ max(0, uᵀω_motor) dt, the positive mechanical work of the motors.
 - ``peak_torque`` [N m]: max_t,i |u_i|.
+- ``motor_power_final`` [W]: mean of max(0, uᵀω_motor) over the final window, the motors'
+  positive power on the orbit (what sustaining the oscillation costs).
 - ``phases``: one entry per constant-H_d segment of the schedule, with ``H_d``, ``start``,
   ``stop`` [s] and ``energy_rmse``, ``H_final_mean``, ``constraint_rmse`` over that segment's
-  final window.
+  final window, plus ``motor_power_final`` over that window.
 - ``ke_constraint_settle_time`` [s]: the time after which the constraint-space kinetic
   energy ½ ẋᵀΛxẋ stays below 1 % of its peak over the episode (Paper E Figs. 7-8); the
   nullspace part ½ Λn v² oscillates with the motion, so it is plotted, not scored.
@@ -38,7 +40,7 @@ KE_SETTLE_FRACTION = 0.01
 
 #: scalar metrics every episode has (null where undefined)
 METRIC_NAMES = ("energy_rmse", "H_final_mean", "constraint_rmse", "convergence_time", "torque_sq_integral",
-                "motor_work_pos", "peak_torque", "ke_constraint_settle_time")
+                "motor_work_pos", "peak_torque", "motor_power_final", "ke_constraint_settle_time")
 
 
 def _window(t: np.ndarray, start: float, stop: float) -> np.ndarray:
@@ -53,6 +55,7 @@ def _window_metrics(traj: Trajectory, mask: np.ndarray) -> dict[str, float]:
         "energy_rmse": float(np.sqrt(np.mean((h - h_d) ** 2))),
         "H_final_mean": float(np.mean(h)),
         "constraint_rmse": float(np.sqrt(np.mean(xnorm2))),
+        "motor_power_final": float(np.mean(np.maximum(traj.motor_power[mask], 0.0))),
     }
 
 

@@ -66,13 +66,15 @@ def plot_energy_comparison(trajs: Sequence[tuple[str, Trajectory]], path: Path, 
     return path
 
 
-def plot_kinetic_energy_split(trajs: Sequence[tuple[str, Trajectory]], path: Path) -> Path:
-    """Total kinetic energy and its constraint-space and nullspace parts (Paper E Figs. 7-8)."""
+def plot_kinetic_energy_split(trajs: Sequence[tuple[str, Trajectory]], path: Path, t_max: float = 4.0) -> Path:
+    """Total kinetic energy and its constraint-space and nullspace parts over the first
+    ``t_max`` seconds (Paper E Figs. 7-8)."""
     fig, axes = plt.subplots(len(trajs), 1, figsize=(8, 2.5 * len(trajs) + 0.8), sharex=True, squeeze=False)
     for ax, (name, traj) in zip(axes[:, 0], trajs):
-        ax.plot(traj.t, traj.ke_constraint + traj.ke_nullspace, "k", label="total")
-        ax.plot(traj.t, traj.ke_constraint, color="0.35", label="constraint space ½ẋᵀΛxẋ")
-        ax.plot(traj.t, traj.ke_nullspace, color="0.7", label="nullspace ½Λn v²")
+        k = traj.t <= t_max
+        ax.plot(traj.t[k], traj.ke_constraint[k] + traj.ke_nullspace[k], "k", label="total")
+        ax.plot(traj.t[k], traj.ke_constraint[k], color="0.35", label="constraint space ½ẋᵀΛxẋ")
+        ax.plot(traj.t[k], traj.ke_nullspace[k], color="0.7", label="nullspace ½Λn v²")
         ax.set_ylabel("kinetic energy [J]")
         ax.set_title(name, fontsize="medium")
     axes[0, 0].legend(loc="upper right")

@@ -32,7 +32,8 @@ def write_plots(scenario: Scenario, results: list[EpisodeResult], summary: dict,
     if scenario.sweep is None:
         trajs = [(name, r.trajectory) for name, r in first.items()]
         plot_energy_comparison(trajs, plot_dir / "energy.png", title=scenario.name)
-        elastic = [(n, t) for (n, t), r in zip(trajs, first.values()) if r.case.env_id.startswith("lc_envs/Elastic")]
+        # Paper E Figs. 7-8: the kinetic-energy split of the elastic design
+        elastic = [(n, t) for (n, t), r in zip(trajs, first.values()) if r.case.controller == "elastic-lc"]
         if elastic:
             plot_kinetic_energy_split(elastic, plot_dir / "kinetic_energy.png")
         return

@@ -120,8 +120,7 @@ def summarize(records: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
         for k in range(n_phases):
             entries = [r["metrics"]["phases"][k] for r in recs]
             phases.append({"H_d": entries[0]["H_d"], "start": entries[0]["start"], "stop": entries[0]["stop"],
-                           **{m: _stats([e[m] for e in entries]) for m in ("energy_rmse", "H_final_mean",
-                                                                            "constraint_rmse")}})
+                           **{m: _stats([e[m] for e in entries]) for m in PHASE_METRICS}})
         summary[case] = {
             "env": recs[0]["env"], "controller": recs[0]["controller"], "episodes": len(recs),
             "seeds": [r["seed"] for r in recs], "diverged": sum(bool(r["metrics"].get("diverged")) for r in recs),
@@ -139,7 +138,8 @@ def _fmt(stat: dict[str, Any]) -> str:
 
 
 TABLE_METRICS = ("energy_rmse", "H_final_mean", "constraint_rmse", "convergence_time", "motor_work_pos",
-                 "peak_torque", "torque_sq_integral")
+                 "motor_power_final", "peak_torque", "torque_sq_integral")
+PHASE_METRICS = ("energy_rmse", "H_final_mean", "constraint_rmse", "motor_power_final")
 
 
 def summary_table(summary: dict[str, dict[str, Any]]) -> str:
@@ -158,7 +158,7 @@ def evaluate_checks(scenario: Scenario | None, summary: dict[str, dict[str, Any]
     for check in (scenario.checks if scenario else ()):
         try:
             passed, measured = check.test(summary)
-        except (KeyError, TypeError) as err:
+        except (KeyError, TypeError, IndexError) as err:
             out.append({"check": check.description, "passed": None, "measured": f"not evaluated ({err})"})
             continue
         out.append({"check": check.description, "passed": bool(passed), "measured": measured})
@@ -175,9 +175,9 @@ def write_summary(out_dir: Path, summary: dict[str, dict[str, Any]], checks: lis
         len(s["phases"]) > 1 for s in summary.values()) else []
     if phase_rows:
         parts += ["Per phase (final 20 % of each constant-H_d segment):", "",
-                  "| case | H_d | segment [s] | energy_rmse | H_final_mean | constraint_rmse |", "|---|---|---|---|---|---|"]
-        parts += [f"| {case} | {p['H_d']:g} | {p['start']:g}–{p['stop']:g} | {_fmt(p['energy_rmse'])} | "
-                  f"{_fmt(p['H_final_mean'])} | {_fmt(p['constraint_rmse'])} |" for case, p in phase_rows]
+                  "| case | H_d | segment [s] | " + " | ".join(PHASE_METRICS) + " |", "|---|---|---|" + "---|" * len(PHASE_METRICS)]
+        parts += [f"| {case} | {p['H_d']:g} | {p['start']:g}–{p['stop']:g} | "
+                  + " | ".join(_fmt(p[m]) for m in PHASE_METRICS) + " |" for case, p in phase_rows]
         parts.append("")
     if checks:
         parts += ["| expectation | result | measured |", "|---|---|---|"]

@@ -73,6 +73,10 @@ def _mean(summary: dict[str, dict[str, Any]], case: str, metric: str) -> float:
     return summary[case]["metrics"][metric]["mean"]
 
 
+def _phase_mean(summary: dict[str, dict[str, Any]], case: str, phase: int, metric: str) -> float:
+    return summary[case]["phases"][phase][metric]["mean"]
+
+
 def _check(description: str, fn: Callable[[Callable[[str, str], float]], tuple[bool, str]]) -> Check:
     return Check(description, lambda summary: fn(lambda case, metric: _mean(summary, case, metric)))
 
@@ -157,19 +161,79 @@ FRICTION_SWEEP = Scenario(
     sweep=Sweep("friction level f_v = f_c [N m s/rad, N m]", ("H_final_mean", "constraint_rmse")),
 )
 
+# --- Paper E Sec. V --------------------------------------------------------------------------
+
+_E = "lc_envs/ElasticArm-v0"
+#: H_d = 1 J for 20 s, then 0 for 20 s, from the paper start; no input constraints, as in the
+#: paper (the K_tau = 1e8 cascade spins the rotors to ~300 rad/s in its first milliseconds)
+ELASTIC_PAPER_ENV = {"H_d": [[0.0, 1.0], [20.0, 0.0]], "episode_seconds": 40.0, "initial_state": "paper",
+                     "torque_limit": 1e9, "max_joint_velocity": 1e4}
+
+
+def _phase_check(description: str, fn) -> Check:
+    return Check(description, lambda summary: fn(lambda case, k, metric: _phase_mean(summary, case, k, metric),
+                                                  lambda case, metric: _mean(summary, case, metric)))
+
+
+ELASTIC_PAPER = Scenario(
+    name="elastic-paper",
+    description=(
+        "Paper E Sec. V: ElasticArm from the paper start (off the submanifold), H_d = 1 J for 20 s then 0 for 20 s; "
+        "elastic-lc with alpha = 0 and 30, and the cascaded design (PD torque loop) at K_tau = 1e4 and 1e8, and "
+        "with full feedforward at 1e4"
+    ),
+    cases=(
+        Case("alpha0", _E, "elastic-lc", ELASTIC_PAPER_ENV, {"alpha": 0.0}),
+        Case("alpha30", _E, "elastic-lc", ELASTIC_PAPER_ENV, {"alpha": 30.0}),
+        Case("cascaded-1e4", _E, "cascaded", ELASTIC_PAPER_ENV, {"K_tau": 1e4, "D_tau": 160.0, "feedforward": "none"}),
+        Case("cascaded-1e8", _E, "cascaded", ELASTIC_PAPER_ENV,
+             {"K_tau": 1e8, "D_tau": 16.0**3, "feedforward": "none"}),
+        Case("cascaded-1e4-full", _E, "cascaded", ELASTIC_PAPER_ENV,
+             {"K_tau": 1e4, "D_tau": 160.0, "feedforward": "full"}),
+    ),
+    checks=tuple(
+        [_phase_check(f"{c}: phase {k + 1} constraint_rmse <= 1e-3 (Fig. 5)",
+                      lambda p, m, c=c, k=k: (p(c, k, "constraint_rmse") <= 1e-3,
+                                              f"{p(c, k, 'constraint_rmse'):.2e}"))
+         for c in ("alpha0", "alpha30") for k in (0, 1)]
+        + [_phase_check(f"{c}: phase 1 energy_rmse <= 0.01 J (Fig. 6)",
+                        lambda p, m, c=c: (p(c, 0, "energy_rmse") <= 0.01, f"{p(c, 0, 'energy_rmse'):.4f} J"))
+           for c in ("alpha0", "alpha30")]
+        + [_phase_check(f"{c}: phase 2 H_final_mean <= 0.02 J (Fig. 6)",
+                        lambda p, m, c=c: (p(c, 1, "H_final_mean") <= 0.02, f"{p(c, 1, 'H_final_mean'):.4f} J"))
+           for c in ("alpha0", "alpha30")]
+        + [_check("alpha30 settles the constraint-space kinetic energy sooner than alpha0 (Figs. 7-8)",
+                  lambda m: (m("alpha30", "ke_constraint_settle_time") < m("alpha0", "ke_constraint_settle_time"),
+                             f"{m('alpha30', 'ke_constraint_settle_time'):.3f} s vs "
+                             f"{m('alpha0', 'ke_constraint_settle_time'):.3f} s")),
+           _phase_check("cascaded-1e8: phase 1 energy_rmse <= 0.05 J (Fig. 9)",
+                        lambda p, m: (p("cascaded-1e8", 0, "energy_rmse") <= 0.05,
+                                      f"{p('cascaded-1e8', 0, 'energy_rmse'):.4f} J")),
+           _phase_check("cascaded-1e4: phase 1 energy_rmse at least twice cascaded-1e8's (Fig. 9)",
+                        lambda p, m: (p("cascaded-1e4", 0, "energy_rmse") >= 2 * p("cascaded-1e8", 0, "energy_rmse"),
+                                      f"{p('cascaded-1e4', 0, 'energy_rmse'):.4f} J vs "
+                                      f"{p('cascaded-1e8', 0, 'energy_rmse'):.4f} J"))]
+    ),
+)
+
 # --- the quick default run -------------------------------------------------------------------
 
+_QUICK_ELASTIC = {"episode_seconds": 5.0, "initial_state": "random"}
+_QUICK_FRICTION = {"episode_seconds": 10.0, "initial_state": "random"}
 DEFAULT = Scenario(
     name="default",
     description="Quick look: each environment with its analytic controllers, short episodes from seeded random starts",
     cases=(
-        Case("frictionarm-rigid-lc", _F, "rigid-lc", {"episode_seconds": 10.0, "initial_state": "random"}),
-        Case("frictionarm-friction-lc", _F, "friction-lc", {"episode_seconds": 10.0, "initial_state": "random"}),
+        Case("elasticarm-elastic-lc", _E, "elastic-lc", _QUICK_ELASTIC),
+        Case("elasticarm-cascaded", _E, "cascaded", _QUICK_ELASTIC),
+        Case("frictionarm-rigid-lc", _F, "rigid-lc", _QUICK_FRICTION),
+        Case("frictionarm-friction-lc", _F, "friction-lc", _QUICK_FRICTION),
     ),
     episodes=2,
 )
 
-SCENARIOS: dict[str, Scenario] = {s.name: s for s in (DEFAULT, FRICTION_PAPER, FRICTION_BIGPUSH, FRICTION_SWEEP)}
+SCENARIOS: dict[str, Scenario] = {s.name: s for s in (DEFAULT, ELASTIC_PAPER, FRICTION_PAPER, FRICTION_BIGPUSH,
+                                                      FRICTION_SWEEP)}
 
 
 def get_scenario(name: str) -> Scenario:

@@ -7,7 +7,7 @@ condition projected on the nullspace (E(11), F(13)). For Paper E's q̄_x(η) it 
 every control tick, so it is solved by Newton's method on F(q) = [x(q); n(q)] warm-started
 from the previous solution, with the exact Jacobian
 
-    ∂F/∂q = [J; Z ∇²U + ∇Uᵀ ∂Zᵀ/∂q],   ∂Z/∂q e_j = Ż(q, q̇ = e_j),
+    ∂F/∂q = [J; Z ∇²U − μᵀ J̇(q, q̇ = Zᵀ)],   μ = (J Jᵀ)⁻¹ J ∇U,
 
 and a backtracking line search on ‖F‖. If that fails (a far-off warm start), the solver
 falls back to continuation from a reference solution: it walks the potential's parameter
@@ -64,9 +64,11 @@ class ConstrainedMinimizer:
         z, _ = nullspace_base(jac)
         dn = z @ potential.hessian(q)
         if not self.constraint.constant_jacobian:
-            for j in range(self.model.nq):
-                jac_dot = self.constraint.evaluate(self.model, q, self._eye[j])[2]
-                dn[j] += grad @ nullspace_base(jac, jac_dot)[1]
+            # ∇U = Jᵀμ + Zᵀ n with μ = (J Jᵀ)⁻¹ J ∇U; since J Zᵀ = 0 and Z·∂Z = 0 (‖Z‖ = 1),
+            # ∇Uᵀ ∂Zᵀ/∂q_j = −μᵀ (∂J/∂q_j) Zᵀ = −[μᵀ J̇(q, q̇ = Zᵀ)]_j (symmetry of second
+            # derivatives): one J̇ evaluation instead of n
+            mu = np.linalg.solve(jac @ jac.T, jac @ grad)
+            dn -= mu @ self.constraint.evaluate(self.model, q, z)[2]
         f = np.append(x, z @ grad)
         return f, np.vstack([jac, dn]), z
 
@@ -78,7 +80,7 @@ class ConstrainedMinimizer:
         for it in range(self.max_iter):
             if fnorm <= self.tol:
                 self.last_iterations = it
-                # second-order condition: U curves upwards along the submanifold
+                # second-order condition: U curves upwards along the submanifold (dn/ds > 0)
                 return q if df[-1] @ z > 0.0 else None
             try:
                 step = np.linalg.solve(df, -f)
@@ -88,14 +90,15 @@ class ConstrainedMinimizer:
             while True:
                 q_new = q + t * step
                 f_new = self.residual(potential, q_new)
-                if np.linalg.norm(f_new) < (1.0 - 1e-4 * t) * fnorm or t < 1e-6:
+                fnorm_new = np.linalg.norm(f_new)
+                if fnorm_new < (1.0 - 1e-4 * t) * fnorm or t < 1e-6:
                     break
                 t *= 0.5
             if t < 1e-6:
                 return None
-            q = q_new
-            f, df, z = self._residual_jacobian(potential, q)
-            fnorm = np.linalg.norm(f)
+            q, f, fnorm = q_new, f_new, fnorm_new
+            if fnorm > self.tol:  # another iteration: it needs the Jacobian there
+                f, df, z = self._residual_jacobian(potential, q)
         return None
 
     def solve(

@@ -23,8 +23,6 @@ submanifold in rad/s, which is what gives the papers' K_H (s/rad²) and α their
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from lc_envs.constraints import Constraint
@@ -72,6 +70,15 @@ def nullspace_base(jac: np.ndarray, jac_dot: np.ndarray | None = None) -> tuple[
     return z_unit, z_unit_dot
 
 
+def _inverse(a: np.ndarray) -> np.ndarray:
+    """Matrix inverse; closed form for 2 x 2 (np.linalg.inv costs ~10 µs per call)."""
+    if a.shape == (2, 2):
+        (p, q), (r, s) = a
+        det = p * s - q * r
+        return np.array([[s, -q], [-r, p]]) / det
+    return np.linalg.inv(a)
+
+
 class _ByDimension(dict):
     def __init__(self, build):
         super().__init__()
@@ -86,30 +93,51 @@ _MINOR_COLUMNS = _ByDimension(lambda n: np.array([[j for j in range(n) if j != i
 _SIGNS = _ByDimension(lambda n: (-1.0) ** np.arange(n))
 
 
-@dataclass(slots=True)
 class NullspaceDecomposition:
-    """All terms of the decomposition at one state (q, q̇). Gamma terms are None unless asked."""
+    """The terms of the decomposition at one state (q, q̇).
 
-    q: np.ndarray
-    qd: np.ndarray
-    M: np.ndarray
-    M_inv: np.ndarray
-    x: np.ndarray
-    J: np.ndarray
-    J_dot: np.ndarray
-    Z: np.ndarray
-    N: np.ndarray
-    J_pinv: np.ndarray  #: J^{+M}, n x (n−1)
-    Lambda_x: np.ndarray
-    Lambda_n: float
-    xdot: np.ndarray
-    v: float
-    C: np.ndarray | None = None
-    Z_dot: np.ndarray | None = None
-    N_dot: np.ndarray | None = None
-    Gamma_x: np.ndarray | None = None
-    Gamma_xn: np.ndarray | None = None
-    Gamma_n: float | None = None
+    Always present: q, qd, M, M_inv, x, J, J_dot, Z, N, J_pinv (J^{+M}), Lambda_x, Lambda_n,
+    xdot, v. With ``gamma``: C and Gamma_xn; Z_dot, N_dot, Gamma_x and Gamma_n are computed
+    on first access (each controller needs a different subset of them).
+    """
+
+    __slots__ = ("q", "qd", "M", "M_inv", "x", "J", "J_dot", "Z", "N", "J_pinv", "Lambda_x", "Lambda_n",
+                 "xdot", "v", "C", "Gamma_xn", "_a", "_z_dot", "_n_dot", "_gamma_x", "_gamma_n")
+
+    def __init__(self, **terms):
+        for name in self.__slots__:
+            setattr(self, name, terms.get(name))
+
+    @property
+    def Z_dot(self) -> np.ndarray:
+        """Ż (n,) along q̇."""
+        if self._z_dot is None:
+            self._z_dot = nullspace_base(self.J, self.J_dot)[1]
+        return self._z_dot
+
+    @property
+    def N_dot(self) -> np.ndarray:
+        """Ṅ (n,) = d/dt (Λn⁻¹ Z M), with Ṁ = C + Cᵀ."""
+        if self._n_dot is None:
+            z, z_dot, m, mz, lam = self.Z, self.Z_dot, self.M, self.M @ self.Z, self.Lambda_n
+            m_dot = self.C + self.C.T
+            lam_dot = 2.0 * (z_dot @ mz) + z @ m_dot @ z
+            self._n_dot = (m @ z_dot + m_dot @ z) / lam - self.N * (lam_dot / lam)
+        return self._n_dot
+
+    @property
+    def Gamma_x(self) -> np.ndarray:
+        """Γx = Λx (J M⁻¹ C − J̇) J^{+M}."""
+        if self._gamma_x is None:
+            self._gamma_x = self._a @ self.J_pinv
+        return self._gamma_x
+
+    @property
+    def Gamma_n(self) -> float:
+        """Γn = Λn (N M⁻¹ C − Ṅ) Zᵀ = (Z C − Λn Ṅ) Zᵀ."""
+        if self._gamma_n is None:
+            self._gamma_n = float((self.Z @ self.C - self.Lambda_n * self.N_dot) @ self.Z)
+        return self._gamma_n
 
     @property
     def J_N(self) -> np.ndarray:
@@ -168,35 +196,24 @@ class NullspaceTerms:
         return m, x, jac @ qd, float(mz @ qd) / float(z @ mz)
 
     def evaluate(self, q: np.ndarray, qd: np.ndarray, gamma: bool = True) -> NullspaceDecomposition:
-        """Decompose at (q, q̇); with ``gamma`` also C, Ż, Ṅ and the Γ blocks."""
+        """Decompose at (q, q̇); with ``gamma`` also C and the Γ blocks (some on first access)."""
         model = self.model
         m = model.mass_matrix(q)
         m_inv = model.mass_matrix_inverse(q)
         x, jac, jac_dot = self.constraint.evaluate(model, q, qd)
-        if self._z_constant is not None:
-            z, z_dot = self._z_constant, self._z_dot_zero
-        else:
-            z, z_dot = nullspace_base(jac, jac_dot if gamma else None)
+        z = self._z_constant if self._z_constant is not None else nullspace_base(jac)[0]
         mz = m @ z
         lambda_n = float(z @ mz)
         n_row = mz / lambda_n
         j_minv = jac @ m_inv
-        lambda_x = np.linalg.inv(j_minv @ jac.T)
+        lambda_x = _inverse(j_minv @ jac.T)
         j_pinv = j_minv.T @ lambda_x
-        out = NullspaceDecomposition(
-            q=q, qd=qd, M=m, M_inv=m_inv, x=x, J=jac, J_dot=jac_dot, Z=z, N=n_row, J_pinv=j_pinv,
-            Lambda_x=lambda_x, Lambda_n=lambda_n, xdot=jac @ qd, v=float(n_row @ qd),
-        )
+        terms = dict(q=q, qd=qd, M=m, M_inv=m_inv, x=x, J=jac, J_dot=jac_dot, Z=z, N=n_row, J_pinv=j_pinv,
+                     Lambda_x=lambda_x, Lambda_n=lambda_n, xdot=jac @ qd, v=float(n_row @ qd))
+        if self._z_constant is not None:
+            terms["_z_dot"] = self._z_dot_zero
         if gamma:
             c = model.coriolis_matrix(q, qd)
-            m_dot = c + c.T
-            lambda_n_dot = 2.0 * (z_dot @ mz) + z @ m_dot @ z
-            n_dot = (m @ z_dot + m_dot @ z) / lambda_n - n_row * (lambda_n_dot / lambda_n)
             a = lambda_x @ (j_minv @ c - jac_dot)
-            out.C = c
-            out.Z_dot = z_dot
-            out.N_dot = n_dot
-            out.Gamma_x = a @ j_pinv
-            out.Gamma_xn = a @ z
-            out.Gamma_n = float((z @ c - lambda_n * n_dot) @ z)
-        return out
+            terms.update(C=c, _a=a, Gamma_xn=a @ z)
+        return NullspaceDecomposition(**terms)

@@ -1,0 +1,208 @@
+"""Paper E's controller and the cascaded design checked against their derivations."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+import pytest
+import scipy.linalg
+
+from baselines import make_controller
+from baselines.cascaded import exact_torque_loop
+from baselines.derivatives import link_acceleration_and_jerk, taylor_derivatives
+
+E = "lc_envs/ElasticArm-v0"
+
+
+def _closed_loop(ctrl, env, seconds, keys=("tau_tilde", "tau_tilde_dot", "eta")):
+    obs, _ = env.reset(seed=0)
+    ctrl.reset(obs)
+    rows, infos = [], []
+    for _ in range(int(round(seconds / env.unwrapped.control_dt))):
+        u = ctrl.act(obs)
+        d = ctrl.diagnostics()
+        rows.append({k: d[k] for k in keys if k in d})
+        obs, _, _, truncated, info = env.step(u)
+        infos.append(info)
+        if truncated:
+            break
+    return rows, infos
+
+
+def _tracking_error(dt):
+    """max |τ̃(t) − τ̃_E(15b)(t)| over 0.4 s, and max |τ̃|, at control period dt."""
+    env = gym.make(E, control_dt=dt, physics_dt=min(dt, 5e-4), episode_seconds=0.4)
+    ctrl = make_controller("elastic-lc", env)
+    rows, _ = _closed_loop(ctrl, env, 0.4)
+    tau = np.array([r["tau_tilde"] for r in rows])
+    tau_dot = np.array([r["tau_tilde_dot"] for r in rows])
+    a_cl = np.block([[np.zeros((3, 3)), np.eye(3)], [-ctrl.K_tau, -ctrl.D_tau]])
+    x0 = np.concatenate([tau[0], tau_dot[0]])
+    predicted = np.array([scipy.linalg.expm(a_cl * k * dt) @ x0 for k in range(len(tau))])[:, :3]
+    return np.abs(tau - predicted).max(), np.abs(tau).max()
+
+
+def test_torque_error_follows_e15b_and_converges_with_the_control_period():
+    """τ̃ = K(θ − η) − τ_d obeys τ̃̈ + D_τ τ̃̇ + K_τ τ̃ = 0 from its initial condition (E(15b),
+    with τ̈_d in E(12b)); the sampled-data deviation shrinks as the control period halves."""
+    err_1, scale = _tracking_error(1e-3)
+    err_2, _ = _tracking_error(5e-4)
+    assert scale > 5.0  # τ̃(0) = Jᵀ K_x x(q0) is large: a real transient
+    assert err_1 < 0.03 * scale
+    assert err_2 < 0.6 * err_1
+
+
+def _v3_rises(dt):
+    env = gym.make(E, episode_seconds=1.0, control_dt=dt, physics_dt=min(dt, 5e-4))
+    ctrl = make_controller("elastic-lc", env)
+    rows, _ = _closed_loop(ctrl, env, 1.0)
+    v3 = np.array([0.5 * (r["tau_tilde_dot"] @ r["tau_tilde_dot"] + r["tau_tilde"] @ ctrl.K_tau @ r["tau_tilde"])
+                   for r in rows])
+    dv = np.diff(v3)
+    return v3, dv[dv > 0].sum()
+
+
+def test_v3_is_non_increasing():
+    """V_3 = ½ (τ̃̇ᵀτ̃̇ + τ̃ᵀ K_τ τ̃), E(25): V̇_3 = −τ̃̇ᵀ D_τ τ̃̇ ≤ 0. Sampled, V_3 may rise where
+    V̇_3 ≈ 0 (the first step: the arm starts at rest, τ̃̇(0) ≈ 0); those rises vanish as Δt³."""
+    v3, rises = _v3_rises(1e-3)
+    assert v3[-1] < 1e-3 * v3[0]
+    assert rises < 2e-4 * v3[0]
+    _, rises_half = _v3_rises(5e-4)
+    assert rises_half < rises / 4
+
+
+def test_derivatives_of_tau_d_match_an_independent_differentiation():
+    """τ̇_d, τ̈_d from the model (q̈, q⃛ of E(3a), Taylor-curve differences) against a
+    5-point differentiation of τ_d sampled along a fine MuJoCo trajectory with a given η(t)."""
+    env = gym.make(E, physics_dt=1e-4, control_dt=1e-4).unwrapped
+    ctrl = make_controller("elastic-lc", env)
+    env.reset(seed=1, options={"initial_state": "random"})
+    m, d = env.model, env.data
+    d.ctrl[:] = [3.0, -2.0, 1.0]  # constant motor torques: a smooth trajectory
+    h = m.opt.timestep
+    omega = 3.0
+
+    def eta_of(t):
+        return (env.eta_d + 0.05 * np.sin(omega * t + np.arange(3)), 0.05 * omega * np.cos(omega * t + np.arange(3)),
+                -0.05 * omega**2 * np.sin(omega * t + np.arange(3)))
+
+    samples, states = [], []
+    for _ in range(41):
+        q, qd = env.link_state()
+        theta, theta_dot = d.qpos[env.rotor_qpos].copy(), d.qvel[env.rotor_dofs].copy()
+        eta = eta_of(d.time)
+        samples.append(ctrl.input_function(q, qd, eta[0]))
+        states.append((q, qd, theta, theta_dot, eta))
+        mujoco.mj_step(m, d)
+    samples = np.array(samples)
+    for k in (10, 20, 30):
+        q, qd, theta, theta_dot, (eta, eta_dot, eta_ddot) = states[k]
+        qdd, qddd = link_acceleration_and_jerk(ctrl.model, ctrl.K, q, qd, theta, theta_dot)
+        _, f_dot, f_ddot = taylor_derivatives(ctrl.input_function, (q, qd, eta), (qd, qdd, eta_dot),
+                                              (qdd, qddd, eta_ddot), ctrl.fd_step)
+        s = samples[k - 2: k + 3]
+        ref_dot = (s[0] - 8 * s[1] + 8 * s[3] - s[4]) / (12 * h)
+        ref_ddot = (-s[0] + 16 * s[1] - 30 * s[2] + 16 * s[3] - s[4]) / (12 * h * h)
+        np.testing.assert_allclose(f_dot, ref_dot, rtol=1e-5, atol=1e-6 * np.abs(ref_dot).max())
+        np.testing.assert_allclose(f_ddot, ref_ddot, rtol=1e-4, atol=1e-4 * np.abs(ref_ddot).max())
+
+
+def test_link_jerk_matches_the_plant():
+    env = gym.make(E, physics_dt=1e-4, control_dt=1e-4).unwrapped
+    ctrl = make_controller("elastic-lc", env)
+    env.reset(seed=2, options={"initial_state": "random"})
+    m, d = env.model, env.data
+    acc = []
+    for _ in range(3):
+        q, qd = env.link_state()
+        theta, theta_dot = d.qpos[env.rotor_qpos].copy(), d.qvel[env.rotor_dofs].copy()
+        acc.append(link_acceleration_and_jerk(ctrl.model, ctrl.K, q, qd, theta, theta_dot))
+        mujoco.mj_forward(m, d)
+        np.testing.assert_allclose(acc[-1][0], d.qacc[env.link_dofs], atol=1e-8)
+        mujoco.mj_step(m, d)
+    jerk_fd = (acc[2][0] - acc[0][0]) / (2 * m.opt.timestep)
+    np.testing.assert_allclose(acc[1][1], jerk_fd, rtol=1e-4, atol=1e-3)
+
+
+def test_alpha_terms_are_power_conserving(rng):
+    env = gym.make(E)
+    ctrl = make_controller("elastic-lc", env, alpha=30.0)
+    for _ in range(20):
+        q = env.unwrapped.task.q_min + 0.3 * rng.standard_normal(3)
+        qd = rng.standard_normal(3)
+        tau_alpha = ctrl.alpha_torque(q, qd)
+        assert np.abs(tau_alpha).max() > 1e-3
+        assert abs(tau_alpha @ qd) < 1e-12 * np.abs(tau_alpha).max() * np.abs(qd).max() * 10
+
+
+def test_energy_is_regulated_and_the_constraint_holds():
+    """Fig. 5-6 in short: H → H_d = 1 J, x → 0."""
+    env = gym.make(E, episode_seconds=6.0)
+    _, infos = _closed_loop(make_controller("elastic-lc", env), env, 6.0)
+    h = np.array([i["H"] for i in infos])
+    x = np.array([np.linalg.norm(i["x"]) for i in infos])
+    assert abs(h[-1000:].mean() - 1.0) < 0.01
+    assert x[-1000:].max() < 1e-3
+
+
+def test_zero_energy_approaches_the_equilibrium():
+    """H_d = 0: χ → χ* (q → q̄_x(η_d) = q*, η → η_d). The damping the design injects is
+    K_H H̃ times the squared oscillation amplitude, so H decays like 1/t, not exponentially."""
+    env = gym.make(E, H_d=0.0, episode_seconds=8.0)
+    ctrl = make_controller("elastic-lc", env)
+    rows, infos = _closed_loop(ctrl, env, 8.0)
+    h = np.array([i["H"] for i in infos])
+    windows = h[:8000].reshape(8, 1000).mean(axis=1)
+    assert np.all(np.diff(windows[1:]) < 0)  # decreasing, second by second
+    assert h[-1] < 0.03 and h[-1] < 0.5 * windows[1]
+    assert np.linalg.norm(rows[-1]["eta"] - env.unwrapped.eta_d) < 1e-3
+
+
+def test_elastic_controller_validates_gains():
+    env = gym.make(E)
+    with pytest.raises(ValueError, match="K_tau"):
+        make_controller("elastic-lc", env, K_tau=-1.0)
+    with pytest.raises(ValueError, match="alpha"):
+        make_controller("elastic-lc", env, alpha=-3.0)
+    with pytest.raises(ValueError, match="feedforward"):
+        make_controller("cascaded", env, feedforward="some")
+    with pytest.raises(ValueError, match="does not apply"):
+        make_controller("elastic-lc", gym.make("lc_envs/FrictionArm-v0"))
+
+
+@pytest.mark.parametrize(("k_tau", "d_tau"), [(1600.0, 64.0), (1e4, 160.0), (1e8, 4096.0)])
+def test_exact_torque_loop_places_the_sampled_poles(k_tau, d_tau):
+    dt = 1e-3
+    a_mat, b, gain, gamma = exact_torque_loop(200.0 / 0.6325, dt, k_tau, d_tau)
+    poles = np.sort_complex(np.linalg.eigvals(a_mat - np.outer(b, gain)))
+    target = np.sort_complex(np.exp(np.roots([1.0, d_tau, k_tau]) * dt))
+    np.testing.assert_allclose(poles, target, atol=1e-9)
+    # Γ is the forced response of the target loop: steady state d/K_τ for a constant d
+    phi = scipy.linalg.expm(np.array([[0.0, 1.0], [-k_tau, -d_tau]]) * dt)
+    np.testing.assert_allclose(np.linalg.solve(np.eye(2) - phi, gamma), [1.0 / k_tau, 0.0], rtol=1e-6, atol=1e-14)
+
+
+def _cascade_energy(feedforward, dt, seconds=4.0, k_tau=1e4, d_tau=160.0):
+    env = gym.make(E, H_d=1.0, episode_seconds=seconds, control_dt=dt, physics_dt=min(dt, 5e-4), torque_limit=1e9,
+                   max_joint_velocity=1e4)
+    ctrl = make_controller("cascaded", env, K_tau=k_tau, D_tau=d_tau, feedforward=feedforward)
+    _, infos = _closed_loop(ctrl, env, seconds)
+    return np.array([i["H"] for i in infos])[-int(1.0 / dt):].mean()
+
+
+def test_exact_discretization_matches_a_five_times_shorter_period():
+    """The 1 ms exact discretization reproduces the continuous variant (0.2 ms reference)."""
+    for feedforward in ("none", "full"):
+        assert _cascade_energy(feedforward, 1e-3) == pytest.approx(_cascade_energy(feedforward, 2e-4), rel=2e-3)
+
+
+def test_cascade_needs_high_gain_or_full_feedforward():
+    """Fig. 9: with a PD torque loop the low gain misses H_d, the high gain does not; with
+    full feedforward the tracking error obeys E(15b)-like dynamics and the low gain suffices."""
+    low = _cascade_energy("none", 1e-3)
+    high = _cascade_energy("none", 1e-3, k_tau=1e8, d_tau=4096.0)
+    full = _cascade_energy("full", 1e-3)
+    assert abs(low - 1.0) > 0.2
+    assert abs(high - 1.0) < 0.01 and abs(full - 1.0) < 0.005
