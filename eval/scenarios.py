@@ -216,6 +216,19 @@ ELASTIC_PAPER = Scenario(
     ),
 )
 
+CASCADE_VARIANTS = Scenario(
+    name="cascade-variants",
+    description=(
+        "Which cascade reproduces Fig. 9: the three torque-loop feedforward variants at K_tau = 1e4 and 1e8, "
+        "H_d = 1 J for 20 s from the paper start"
+    ),
+    cases=tuple(
+        Case(f"{ff}-{label}", _E, "cascaded", {**ELASTIC_PAPER_ENV, "H_d": 1.0, "episode_seconds": 20.0},
+             {"K_tau": k, "D_tau": d, "feedforward": ff})
+        for ff in ("none", "first", "full") for label, k, d in (("1e4", 1e4, 160.0), ("1e8", 1e8, 16.0**3))
+    ),
+)
+
 # --- the quick default run -------------------------------------------------------------------
 
 _QUICK_ELASTIC = {"episode_seconds": 5.0, "initial_state": "random"}
@@ -232,8 +245,8 @@ DEFAULT = Scenario(
     episodes=2,
 )
 
-SCENARIOS: dict[str, Scenario] = {s.name: s for s in (DEFAULT, ELASTIC_PAPER, FRICTION_PAPER, FRICTION_BIGPUSH,
-                                                      FRICTION_SWEEP)}
+SCENARIOS: dict[str, Scenario] = {s.name: s for s in (DEFAULT, ELASTIC_PAPER, CASCADE_VARIANTS, FRICTION_PAPER,
+                                                      FRICTION_BIGPUSH, FRICTION_SWEEP)}
 
 
 def get_scenario(name: str) -> Scenario:

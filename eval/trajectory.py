@@ -15,7 +15,10 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["Trajectory", "rollout"]
+__all__ = ["Trajectory", "rollout", "SERIES"]
+
+#: the recorded time series
+SERIES = ("t", "H", "H_d", "x", "q", "qd", "u", "motor_power", "ke_constraint", "ke_nullspace")
 
 
 @dataclass
@@ -27,6 +30,7 @@ class Trajectory:
     H_d: np.ndarray
     x: np.ndarray
     q: np.ndarray
+    qd: np.ndarray
     u: np.ndarray
     motor_power: np.ndarray
     ke_constraint: np.ndarray
@@ -43,8 +47,7 @@ class Trajectory:
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The time series, for ``np.savez``."""
-        return {k: getattr(self, k) for k in ("t", "H", "H_d", "x", "q", "u", "motor_power",
-                                               "ke_constraint", "ke_nullspace")}
+        return {k: getattr(self, k) for k in SERIES}
 
 
 def rollout(env, policy, seed: int | None, record_hz: float = 1000.0, progress=None,
@@ -66,8 +69,7 @@ def rollout(env, policy, seed: int | None, record_hz: float = 1000.0, progress=N
     obs, info = env.reset(seed=seed, options=reset_options)
     policy.reset(obs)
     nullspace = base.task.nullspace
-    rows: dict[str, list] = {k: [] for k in ("t", "H", "H_d", "x", "q", "u", "motor_power", "ke_constraint",
-                                             "ke_nullspace")}
+    rows: dict[str, list] = {k: [] for k in SERIES}
     u_prev = np.zeros(base.action_space.shape)
 
     def record(info, u):
@@ -75,7 +77,7 @@ def rollout(env, policy, seed: int | None, record_hz: float = 1000.0, progress=N
         dec = nullspace.evaluate(q, qd, gamma=False)
         ke_x, ke_n = dec.kinetic_energy_split()
         for key, value in (("t", info["time"]), ("H", info["H"]), ("H_d", info["H_d"]), ("x", info["x"]),
-                           ("q", q), ("u", u), ("motor_power", info["motor_power"]), ("ke_constraint", ke_x),
+                           ("q", q), ("qd", qd), ("u", u), ("motor_power", info["motor_power"]), ("ke_constraint", ke_x),
                            ("ke_nullspace", ke_n)):
             rows[key].append(value)
 

@@ -103,6 +103,8 @@ class ElasticArmEnv(LimitCycleEnv):
     config_class = ElasticArmConfig
     link_joints = ("q1", "q2", "q3")
     rotor_joints = ("theta1", "theta2", "theta3")
+    task_fields = ("link_mass", "link_inertia", "stiffness", "constraint_height", "constraint_orientation", "q_star",
+                   "eta_d")
     default_camera_config: ClassVar[dict] = {"distance": 2.8, "elevation": -5.0, "azimuth": 90.0,
                                              "lookat": np.array([0.0, 0.0, 0.6])}
 

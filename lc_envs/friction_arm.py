@@ -96,6 +96,7 @@ class FrictionArmEnv(LimitCycleEnv):
     xml_file = "friction_arm.xml"
     config_class = FrictionArmConfig
     link_joints = ("q1", "q2", "q3", "q4", "q5", "q6")
+    task_fields = ("mass_scale", "q_d", "coupling", "k_n")
     default_camera_config: ClassVar[dict] = {"distance": 2.2, "elevation": -10.0, "azimuth": 125.0,
                                              "lookat": np.array([0.1, -0.2, 1.0])}
     _obs_slices: ClassVar[dict[str, slice]] = {"q": slice(0, 6), "qdot": slice(6, 12), "H_d": slice(12, 13)}
