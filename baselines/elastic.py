@@ -54,6 +54,7 @@ class ElasticLimitCycleController(AnalyticController):
     """
 
     name = "elastic-lc"
+    state_attributes = ("eta", "eta_dot", "q_bar", "_q_bar_prev")
 
     def __init__(self, env, *, K_x, D_x, K_tau, D_tau, K_eta, D_eta, K_H: float, alpha: float = 0.0,
                  eta_d=None, fd_step: float = 1e-4, model_mass_scale: float | list[float] = 1.0):

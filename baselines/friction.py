@@ -52,6 +52,7 @@ class FrictionCompensatedController(AnalyticController):
     """
 
     name = "friction-lc"
+    state_attributes = ("s_d", "sigma", "pi_hat")
 
     def __init__(self, env, *, K_H: float, kappa: float, Q_s, D_s, K_s, P, pi_hat0=0.0,
                  projection: bool = False, model_mass_scale: float | list[float] = 1.0):

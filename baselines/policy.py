@@ -42,6 +42,8 @@ class AnalyticController(ABC):
 
     #: registry name
     name: str = ""
+    #: attributes that make up the internal state ξ (see ``state_dict``)
+    state_attributes: tuple[str, ...] = ()
 
     def __init__(self, env, model_mass_scale: float | list[float] = 1.0):
         base: LimitCycleEnv = env.unwrapped
@@ -70,6 +72,15 @@ class AnalyticController(ABC):
     def diagnostics(self) -> dict[str, Any]:
         """Controller-internal quantities of the last tick, for logging and plots."""
         return {}
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """A copy of the internal state ξ (to restore it later, e.g. for return maps)."""
+        return {name: np.array(getattr(self, name), dtype=float, copy=True) for name in self.state_attributes}
+
+    def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
+        """Restore an internal state from ``state_dict``."""
+        for name in self.state_attributes:
+            setattr(self, name, np.array(state[name], dtype=float, copy=True))
 
     # --- Stable-Baselines3 policy interface -------------------------------------------------
 

@@ -4,12 +4,16 @@
     lc-eval --list                            # scenarios and controllers
     lc-eval --scenario friction-paper --out runs/friction-paper
     lc-eval --env lc_envs/FrictionArm-v0 --controller rigid-lc --controller friction-lc \\
-            --env-kwargs '{"H_d": 0.3}' --episodes 4 --seed 0 --out runs/mine
+            --env-kwargs '{"H_d": 0.3}' --episodes 4 --seed 0 --out runs/mine --workers 2
+    lc-eval --scenario sweep-mass --out runs/sweep --resume    # complete an interrupted run
+    lc-eval --summarize runs/sweep                             # rebuild summary and report
 
 With ``--env``, every ``--controller`` is one case (named after it) and the episodes start
 from seeded random states near the submanifold (``initial_state="random"``) unless
 ``--env-kwargs`` says otherwise; episode k uses seed S + k. Results are written to the
 output directory as they come (see :mod:`eval.runner`), the summary table is printed.
+``--workers N`` runs episodes in N local processes (the same numbers as one), ``--backend
+ray`` on a Ray cluster (``--ray-address``; a local instance without it).
 """
 
 from __future__ import annotations
@@ -32,12 +36,20 @@ def _parser() -> argparse.ArgumentParser:
     what.add_argument("--scenario", help="run a named scenario (see --list); default: 'default'")
     what.add_argument("--env", help="environment id for an ad-hoc run, e.g. lc_envs/FrictionArm-v0")
     what.add_argument("--list", action="store_true", help="list scenarios and controllers, then exit")
+    what.add_argument("--summarize", type=Path, metavar="DIR",
+                      help="rebuild summary.json/summary.md/report.md (and plots) of DIR from its episodes.jsonl")
     p.add_argument("--controller", action="append", default=[], help="controller name (repeatable; with --env)")
     p.add_argument("--env-kwargs", default="{}", help="JSON object of keywords for gym.make (with --env)")
     p.add_argument("--controller-kwargs", default="{}", help="JSON object of controller options (with --env)")
     p.add_argument("--episodes", type=int, default=None, help="episodes per case (seeds S, S+1, ...)")
     p.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
     p.add_argument("--out", type=Path, default=None, help="output directory (default runs/<scenario>)")
+    p.add_argument("--workers", type=int, default=1, help="parallel episodes (local processes or Ray tasks)")
+    p.add_argument("--backend", choices=("process", "ray"), default="process", help="where parallel episodes run")
+    p.add_argument("--ray-address", default=None, help="address of a running Ray cluster (--backend ray)")
+    p.add_argument("--no-floquet", action="store_true", help="skip the Floquet multipliers (floquet_max = null)")
+    p.add_argument("--resume", action="store_true", help="keep the episodes already in DIR and run the rest")
+    p.add_argument("--save-trajectories", action="store_true", help="write each episode's time series as .npz")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
@@ -85,22 +97,36 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if args.env is None and args.controller:
         parser.error("--controller needs --env")
+    if args.workers < 1:
+        parser.error("--workers must be >= 1")
     try:
+        # heavy imports after argument parsing, so that --help and --list stay fast
+        from eval.report import finish_run, summarize_dir, write_run_info
+        from eval.runner import RunOptions, run_cases
+
+        if args.summarize is not None:
+            print(summarize_dir(args.summarize, plots=not args.no_plots))
+            return 0
         scenario = _adhoc_scenario(args, parser) if args.env else get_scenario(args.scenario or "default")
         episodes = args.episodes if args.episodes is not None else scenario.episodes
         if episodes < 1:
             parser.error("--episodes must be >= 1")
         out_dir = args.out or Path("runs") / scenario.name
-        # heavy imports after argument parsing, so that --help and --list stay fast
-        from eval.report import finish_run
-        from eval.runner import run_cases
-
         seeds = list(range(args.seed, args.seed + episodes))
-        results = run_cases(scenario.cases, seeds, out_dir, show_progress=not args.quiet)
+        options = RunOptions(workers=args.workers, backend=args.backend, ray_address=args.ray_address,
+                             floquet=not args.no_floquet, save_trajectories=args.save_trajectories,
+                             show_progress=not args.quiet)
+        if not (args.resume and (out_dir / "run.json").exists()):
+            write_run_info(out_dir, scenario, seeds, argv)
+        results = run_cases(scenario.cases, seeds, out_dir, options, resume=args.resume)
         text = finish_run(scenario, results, out_dir, plots=not args.no_plots)
     except (ValueError, TypeError) as err:
         print(f"lc-eval: error: {err}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("\nlc-eval: interrupted; finished episodes are in episodes.jsonl (complete them with --resume)",
+              file=sys.stderr)
+        return 130
     print(text)
     print(f"\nresults in {out_dir}/")
     return 0

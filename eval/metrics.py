@@ -20,6 +20,13 @@ for the per-phase metrics). Units in brackets.
 - ``ke_constraint_settle_time`` [s]: the time after which the constraint-space kinetic
   energy ½ ẋᵀΛxẋ stays below 1 % of its peak over the episode (Paper E Figs. 7-8); the
   nullspace part ½ Λn v² oscillates with the motion, so it is plotted, not scored.
+- ``orbit_error`` [rad]: RMS over the final window of the phase-free distance of the link state
+  to the desired orbit L_d at H_d (:mod:`eval.orbit`: d² = ‖Δq‖² + ‖Δq̇‖²/ω², ω = 2π/T of the
+  reference orbit); also per phase.
+- ``period`` [s] and ``amplitude`` [rad] of the oscillating coordinate s = Z(q̄)·(q − q̄) over
+  the final window (amplitude: half its peak-to-peak range); null without an oscillation.
+- ``floquet_max``: the largest non-trivial Floquet multiplier magnitude of the closed loop
+  (:mod:`eval.floquet`), computed once per case and copied into each of its episodes.
 - ``diverged`` (bool) and ``truncation_reason``.
 """
 
@@ -29,6 +36,7 @@ from typing import Any
 
 import numpy as np
 
+from eval.orbit import ReferenceOrbit, oscillation_period_amplitude
 from eval.trajectory import Trajectory
 from lc_envs.schedule import EnergySchedule
 
@@ -40,7 +48,8 @@ KE_SETTLE_FRACTION = 0.01
 
 #: scalar metrics every episode has (null where undefined)
 METRIC_NAMES = ("energy_rmse", "H_final_mean", "constraint_rmse", "convergence_time", "torque_sq_integral",
-                "motor_work_pos", "peak_torque", "motor_power_final", "ke_constraint_settle_time")
+                "motor_work_pos", "peak_torque", "motor_power_final", "ke_constraint_settle_time", "orbit_error",
+                "period", "amplitude", "floquet_max")
 
 
 def _window(t: np.ndarray, start: float, stop: float) -> np.ndarray:
@@ -48,15 +57,18 @@ def _window(t: np.ndarray, start: float, stop: float) -> np.ndarray:
     return (t >= stop - FINAL_WINDOW * (stop - start) - 1e-12) & (t <= stop + 1e-12)
 
 
-def _window_metrics(traj: Trajectory, mask: np.ndarray) -> dict[str, float]:
+def _window_metrics(traj: Trajectory, mask: np.ndarray, orbit: ReferenceOrbit | None) -> dict[str, float]:
     h, h_d = traj.H[mask], traj.H_d[mask]
     xnorm2 = np.sum(traj.x[mask] ** 2, axis=1)
-    return {
+    out = {
         "energy_rmse": float(np.sqrt(np.mean((h - h_d) ** 2))),
         "H_final_mean": float(np.mean(h)),
         "constraint_rmse": float(np.sqrt(np.mean(xnorm2))),
         "motor_power_final": float(np.mean(np.maximum(traj.motor_power[mask], 0.0))),
     }
+    if orbit is not None:
+        out["orbit_error"] = float(np.sqrt(np.mean(orbit.distance(traj.q[mask], traj.qd[mask]) ** 2)))
+    return out
 
 
 def _last_violation_time(t: np.ndarray, ok: np.ndarray) -> float | None:
@@ -67,13 +79,27 @@ def _last_violation_time(t: np.ndarray, ok: np.ndarray) -> float | None:
     return float(t[0] if len(bad) == 0 else t[bad[-1] + 1])
 
 
-def episode_metrics(traj: Trajectory) -> dict[str, Any]:
-    """All metrics of one episode (see the module docstring)."""
+def episode_metrics(traj: Trajectory, orbits: dict[float, ReferenceOrbit] | None = None,
+                    floquet_max: float | None = None) -> dict[str, Any]:
+    """All metrics of one episode (see the module docstring).
+
+    Args:
+        traj: the recorded episode.
+        orbits: reference orbit per H_d value of the schedule (orbit metrics are null without).
+        floquet_max: the case's Floquet estimate, copied into the metrics.
+    """
+    orbits = orbits or {}
     t = traj.t
     end = float(t[-1])
     out: dict[str, Any] = {"diverged": bool(traj.truncation_reason and traj.truncation_reason.startswith("diverged")),
                            "truncation_reason": traj.truncation_reason}
-    out.update(_window_metrics(traj, _window(t, float(t[0]), end)))
+    final = _window(t, float(t[0]), end)
+    final_orbit = orbits.get(float(traj.H_d[-1]))
+    out.update(_window_metrics(traj, final, final_orbit))
+    out.setdefault("orbit_error", None)
+    out["period"], out["amplitude"] = (oscillation_period_amplitude(t[final], traj.q[final], final_orbit)
+                                       if final_orbit is not None else (None, None))
+    out["floquet_max"] = floquet_max
     tol_h = np.maximum(ENERGY_TOL_REL * traj.H_d, ENERGY_TOL_ABS)
     ok = (np.abs(traj.H - traj.H_d) <= tol_h) & (np.linalg.norm(traj.x, axis=1) <= CONSTRAINT_TOL)
     out["convergence_time"] = _last_violation_time(t, ok)
@@ -87,7 +113,8 @@ def episode_metrics(traj: Trajectory) -> dict[str, Any]:
     for start, stop, h_d in EnergySchedule(traj.schedule).segments(end):
         mask = _window(t, start, stop)
         if mask.sum() >= 2:
-            phases.append({"H_d": h_d, "start": start, "stop": stop, **_window_metrics(traj, mask)})
+            phases.append({"H_d": h_d, "start": start, "stop": stop,
+                           **_window_metrics(traj, mask, orbits.get(float(h_d)))})
     out["phases"] = phases
     return out
 

@@ -85,16 +85,22 @@ def plot_kinetic_energy_split(trajs: Sequence[tuple[str, Trajectory]], path: Pat
     return path
 
 
-def plot_sweep(points: dict[str, list[tuple[float, float, float]]], parameter: str, metric: str, path: Path) -> Path:
-    """Metric against the swept parameter, one line per group, with a band of ±1 std (mean, std)."""
+def plot_sweep(points: dict[str, list[tuple[float, float, float, float]]], parameter: str, metric: str,
+               path: Path) -> Path:
+    """Metric against the swept parameter, one line per group (controller) with its 95 % CI band.
+
+    Args:
+        points: per group, (parameter value, mean, ci_low, ci_high) tuples.
+    """
     fig, ax = plt.subplots(figsize=(7, 4))
     for label, rows in points.items():
         rows = sorted(rows)
         x = np.array([r[0] for r in rows])
         mean = np.array([r[1] for r in rows], dtype=float)
-        std = np.array([r[2] for r in rows], dtype=float)
+        low = np.array([r[2] for r in rows], dtype=float)
+        high = np.array([r[3] for r in rows], dtype=float)
         ax.plot(x, mean, "o-", label=label)
-        ax.fill_between(x, mean - std, mean + std, alpha=0.2)
+        ax.fill_between(x, low, high, alpha=0.2)
     ax.set_xlabel(parameter)
     ax.set_ylabel(metric)
     ax.grid(True, alpha=0.3)

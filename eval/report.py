@@ -1,46 +1,175 @@
-"""After a run: the summary files, the expectations and the plots."""
+"""After a run (or from ``episodes.jsonl`` alone): summary files, expectations, plots, report.
+
+Writes to the output directory:
+
+- ``summary.json``: per case and controller, mean, std, 95 % bootstrap CI and n of every
+  metric (and of the per-phase metrics), plus the scenario's expectations with outcomes;
+- ``summary.md``: the same as tables;
+- ``report.md``: the scenario, the exact command, versions, the tables with CIs, the
+  expectations and the plots embedded, to paste into a paper or an issue;
+- ``plots/``: per case (first seed) energy with H_d dashed, ‖x‖, joint angles, torques;
+  all cases' energy; the kinetic-energy split of the elastic design; sweep plots.
+"""
 
 from __future__ import annotations
 
+import dataclasses
+import json
+import platform
+import shlex
+import sys
+from datetime import datetime, timezone
+from importlib import metadata
 from pathlib import Path
+from typing import Any
+
+import numpy as np
 
 from eval.plots import plot_energy_comparison, plot_episode, plot_kinetic_energy_split, plot_sweep, slug
-from eval.runner import EpisodeResult, evaluate_checks, summarize, write_summary
-from eval.scenarios import Scenario
+from eval.runner import EpisodeResult, jsonable, read_episodes
+from eval.scenarios import Case, Scenario, get_scenario
+from eval.summary import evaluate_checks, fmt, phase_table, summarize, summary_table
+from eval.trajectory import SERIES, Trajectory
 
-__all__ = ["finish_run"]
+__all__ = ["finish_run", "summarize_dir", "write_run_info", "versions"]
+
+_PACKAGES = ("lc-envs", "numpy", "scipy", "mujoco", "pin", "gymnasium", "stable-baselines3", "torch", "matplotlib")
+
+
+def versions() -> dict[str, str]:
+    """Python and the versions of the packages the results depend on."""
+    out = {"python": platform.python_version()}
+    for name in _PACKAGES:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = "not installed"
+    return out
+
+
+def write_run_info(out_dir: Path, scenario: Scenario, seeds: list[int], argv: list[str] | None = None) -> None:
+    """``run.json``: what is being run, so that the directory can be summarized on its own."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    info = {
+        "scenario": scenario.name, "description": scenario.description,
+        "cases": [dataclasses.asdict(c) for c in scenario.cases], "seeds": seeds,
+        "command": shlex.join(["lc-eval", *(sys.argv[1:] if argv is None else argv)]),
+        "started": datetime.now(timezone.utc).isoformat(timespec="seconds"), "host": platform.node(),
+        "versions": versions(),
+    }
+    (out_dir / "run.json").write_text(json.dumps(jsonable(info), indent=2))
+
+
+def _scenario_from_info(info: dict[str, Any]) -> Scenario:
+    try:
+        return get_scenario(info["scenario"])
+    except ValueError:  # an ad-hoc run: the cases are in run.json, there are no expectations
+        cases = tuple(Case(**c) for c in info["cases"])
+        return Scenario(name=info["scenario"], description=info.get("description", ""), cases=cases)
+
+
+def load_trajectory(path: Path) -> Trajectory:
+    """A trajectory saved with ``--save-trajectories`` (time series only)."""
+    data = np.load(path)
+    arrays = {k: data[k] for k in SERIES}
+    return Trajectory(**arrays, torque_sq_integral=float("nan"), motor_work_pos=float("nan"),
+                      peak_torque=float("nan"), steps=len(arrays["t"]) - 1, episode_seconds=float(arrays["t"][-1]),
+                      truncation_reason=None, wall_seconds=float("nan"), schedule=data["schedule"].tolist())
 
 
 def finish_run(scenario: Scenario, results: list[EpisodeResult], out_dir: Path, plots: bool = True) -> str:
-    """Write summary.json/summary.md (and the plots); return the markdown summary."""
-    summary = summarize([r.record for r in results])
-    checks = evaluate_checks(scenario, summary)
-    text = write_summary(out_dir, summary, checks, title=f"lc-eval: {scenario.name}", description=scenario.description)
-    if plots:
-        write_plots(scenario, results, summary, out_dir)
+    """Write summary.json, summary.md, report.md and the plots; return the summary markdown."""
+    records = [r.record for r in results]
+    summary = summarize(records, [c.name for c in scenario.cases])
+    checks = evaluate_checks(scenario.checks, summary)
+    (out_dir / "summary.json").write_text(json.dumps(jsonable(
+        {"scenario": scenario.name, "description": scenario.description, "cases": summary, "checks": checks}), indent=2))
+    text = _summary_markdown(scenario, summary, checks, ci=False)
+    (out_dir / "summary.md").write_text(text)
+    figures = _write_plots(scenario, results, summary, out_dir) if plots else []
+    _write_report(out_dir, scenario, summary, checks, figures)
     return text
 
 
-def write_plots(scenario: Scenario, results: list[EpisodeResult], summary: dict, out_dir: Path) -> None:
+def summarize_dir(out_dir: Path, plots: bool = True) -> str:
+    """Rebuild the summary files (and the plots that need no trajectories, or saved ones) from disk."""
+    info_path = out_dir / "run.json"
+    if not info_path.exists():
+        raise ValueError(f"{out_dir} has no run.json: not an lc-eval output directory")
+    scenario = _scenario_from_info(json.loads(info_path.read_text()))
+    by_name = {c.name: c for c in scenario.cases}
+    records = read_episodes(out_dir / "episodes.jsonl")
+    if not records:
+        raise ValueError(f"{out_dir / 'episodes.jsonl'} holds no finished episode")
+    results = []
+    for rec in records:
+        case = by_name.get(rec["case"]) or Case(rec["case"], rec["env"], rec["controller"], rec.get("env_kwargs", {}),
+                                                rec.get("controller_kwargs", {}))
+        npz = out_dir / "trajectories" / f"{slug(rec['case'])}__seed{rec['seed']}.npz"
+        results.append(EpisodeResult(case, rec["seed"], rec, load_trajectory(npz) if npz.exists() else None))
+    return finish_run(scenario, results, out_dir, plots=plots)
+
+
+def _summary_markdown(scenario: Scenario, summary, checks, ci: bool, header: bool = True) -> str:
+    parts = [f"# lc-eval: {scenario.name}", "", scenario.description, ""] if header else []
+    parts += ["Mean ± std over seeds" + (" [95 % bootstrap CI]" if ci else "") + "; final window = last 20 %.", "",
+             summary_table(summary, ci=ci), ""]
+    phases = phase_table(summary, ci=ci)
+    if phases:
+        parts += ["Per phase (final 20 % of each constant-H_d segment):", "", phases, ""]
+    if checks:
+        parts += ["| expectation | result | measured |", "|---|---|---|"]
+        parts += [f"| {c['check']} | {({True: 'pass', False: 'FAIL', None: 'n/a'})[c['passed']]} | {c['measured']} |"
+                  for c in checks]
+        parts.append("")
+    return "\n".join(parts)
+
+
+def _write_report(out_dir: Path, scenario: Scenario, summary, checks, figures: list[Path]) -> None:
+    info = json.loads((out_dir / "run.json").read_text()) if (out_dir / "run.json").exists() else {}
+    seeds = info.get("seeds", sorted({s for v in summary.values() for s in v["seeds"]}))
+    lines = [f"# lc-eval report: {scenario.name}", "", scenario.description, "",
+             f"- command: `{info.get('command', 'lc-eval')}`",
+             f"- started: {info.get('started', '?')} on {info.get('host', '?')}",
+             f"- seeds: {seeds}",
+             "- versions: " + ", ".join(f"{k} {v}" for k, v in info.get("versions", versions()).items()), "",
+             "## Results", "", _summary_markdown(scenario, summary, checks, ci=True, header=False), ""]
+    cases = [f"- `{name}`: {s['controller']} on {s['env']}, env {json.dumps(s['env_kwargs'])}, "
+             f"controller {json.dumps(s['controller_kwargs'])}" for name, s in summary.items()]
+    lines += ["## Cases", "", *cases, ""]
+    if figures:
+        lines += ["## Plots", ""] + [f"![{p.stem}]({p.relative_to(out_dir).as_posix()})" for p in figures] + [""]
+    (out_dir / "report.md").write_text("\n".join(lines))
+
+
+def _write_plots(scenario: Scenario, results: list[EpisodeResult], summary, out_dir: Path) -> list[Path]:
     plot_dir = out_dir / "plots"
     plot_dir.mkdir(parents=True, exist_ok=True)
-    first = {}
-    for r in results:  # the first seed of each case
-        first.setdefault(r.case.name, r)
+    figures: list[Path] = []
+    first: dict[str, EpisodeResult] = {}
+    for r in results:  # the first seed of each case that has a trajectory
+        if r.trajectory is not None and (r.case.name not in first or r.seed < first[r.case.name].seed):
+            first[r.case.name] = r
+    if scenario.sweep is not None:
+        for metric in scenario.sweep.metrics:
+            points: dict[str, list[tuple[float, float, float, float]]] = {}
+            for case in scenario.cases:
+                stat = summary.get(case.name, {}).get("metrics", {}).get(metric)
+                if stat and stat["mean"] is not None:
+                    points.setdefault(case.label, []).append((case.sweep_value, stat["mean"], stat["ci_low"],
+                                                              stat["ci_high"]))
+            if points:
+                figures.append(plot_sweep(points, scenario.sweep.parameter, metric, plot_dir / f"sweep_{metric}.png"))
+        return figures
     for name, r in first.items():
-        plot_episode(r.trajectory, f"{name} ({r.case.controller}, seed {r.seed})", plot_dir / f"{slug(name)}.png")
-    if scenario.sweep is None:
-        trajs = [(name, r.trajectory) for name, r in first.items()]
-        plot_energy_comparison(trajs, plot_dir / "energy.png", title=scenario.name)
-        # Paper E Figs. 7-8: the kinetic-energy split of the elastic design
-        elastic = [(n, t) for (n, t), r in zip(trajs, first.values()) if r.case.controller == "elastic-lc"]
-        if elastic:
-            plot_kinetic_energy_split(elastic, plot_dir / "kinetic_energy.png")
-        return
-    for metric in scenario.sweep.metrics:
-        points: dict[str, list[tuple[float, float, float]]] = {}
-        for r in first.values():
-            stat = summary[r.case.name]["metrics"][metric]
-            if stat["mean"] is not None:
-                points.setdefault(r.case.label, []).append((r.case.sweep_value, stat["mean"], stat["std"] or 0.0))
-        plot_sweep(points, scenario.sweep.parameter, metric, plot_dir / f"sweep_{metric}.png")
+        figures.append(plot_episode(r.trajectory, f"{name} ({r.case.controller}, seed {r.seed})",
+                                    plot_dir / f"{slug(name)}.png"))
+    ordered = [(c.name, first[c.name].trajectory) for c in scenario.cases if c.name in first]
+    if ordered:
+        figures.insert(0, plot_energy_comparison(ordered, plot_dir / "energy.png", title=scenario.name))
+    elastic = [(c.name, first[c.name].trajectory) for c in scenario.cases
+               if c.name in first and c.controller == "elastic-lc"]
+    if elastic:  # Paper E Figs. 7-8: the kinetic-energy split of the elastic design
+        figures.insert(1, plot_kinetic_energy_split(elastic, plot_dir / "kinetic_energy.png"))
+    return figures
+

@@ -1,22 +1,28 @@
-"""Run evaluation cases, write results as they come, summarize and plot.
+"""Run evaluation cases (serially, in a local process pool, or on Ray), writing results as they come.
 
 Output directory layout:
 
-- ``episodes.jsonl``: one JSON object per finished episode, appended (and flushed) as soon
-  as the episode ends: ``env``, ``controller``, ``case``, ``seed``, ``env_kwargs``,
-  ``controller_kwargs``, ``steps``, ``wall_seconds`` and ``metrics``;
-- ``summary.json`` / ``summary.md``: per case and controller, mean and std over seeds of
-  every scalar metric (and of the per-phase metrics), plus the scenario's expectations;
-- ``plots/``: PNG figures (per case: energy H with H_d dashed, ‖x‖, joint angles, torques;
-  all cases: energy).
+- ``run.json``: what was run (scenario, cases, seeds, command, versions), written first;
+- ``episodes.jsonl``: one JSON object per finished episode, appended and flushed as soon as
+  the episode ends: ``env``, ``controller``, ``case``, ``seed``, ``env_kwargs``,
+  ``controller_kwargs``, ``steps``, ``wall_seconds`` and ``metrics``. An interrupted run
+  leaves every finished episode in it (a line cut by a kill is ignored when read back);
+  ``--resume`` runs only the (case, seed) pairs it does not hold yet;
+- ``trajectories/<case>__seed<k>.npz`` with ``--save-trajectories``;
+- ``summary.json`` / ``summary.md`` / ``report.md`` / ``plots/`` (see :mod:`eval.report`).
+
+Every episode depends only on its case and seed, so the results are the same whatever the
+backend or the number of workers (only the order of the lines may differ).
 """
 
 from __future__ import annotations
 
 import json
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
+from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
@@ -25,12 +31,26 @@ import numpy as np
 from tqdm import tqdm
 
 import lc_envs  # noqa: F401  (registers the environments)
-from baselines import make_controller
-from eval.metrics import METRIC_NAMES, episode_metrics
-from eval.scenarios import Case, Scenario
+from eval.metrics import episode_metrics
+from eval.scenarios import Case
 from eval.trajectory import Trajectory, rollout
 
-__all__ = ["EpisodeResult", "run_cases", "summarize", "write_summary"]
+__all__ = ["EpisodeResult", "RunOptions", "run_cases", "read_episodes", "jsonable", "make_policy", "episode_steps"]
+
+#: settle time before the return-map measurement [s] (capped by the episode length)
+FLOQUET_SETTLE_SECONDS = 20.0
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    """How to run: backend (``serial``, ``process``, ``ray``), workers, Floquet, trajectories."""
+
+    workers: int = 1
+    backend: str = "process"
+    ray_address: str | None = None
+    floquet: bool = True
+    save_trajectories: bool = False
+    show_progress: bool = True
 
 
 @dataclass
@@ -38,153 +58,216 @@ class EpisodeResult:
     case: Case
     seed: int
     record: dict[str, Any]
-    trajectory: Trajectory
+    trajectory: Trajectory | None
 
 
-def _jsonable(value: Any) -> Any:
+def jsonable(value: Any) -> Any:
+    """JSON-ready copy: NumPy types to Python, non-finite floats to None."""
     if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
+        return {str(k): jsonable(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
+        return [jsonable(v) for v in value]
     if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist())
+        return jsonable(value.tolist())
     if isinstance(value, (np.floating, float)):
         return float(value) if np.isfinite(value) else None
-    if isinstance(value, (np.integer,)):
+    if isinstance(value, np.integer):
         return int(value)
-    if isinstance(value, (np.bool_,)):
+    if isinstance(value, np.bool_):
         return bool(value)
     return value
 
 
-def run_episode(case: Case, seed: int, progress=None) -> EpisodeResult:
-    """Simulate one episode of a case and compute its metrics."""
+def make_policy(case: Case, env):
+    """The policy of a case: an analytic controller from the registry (or a learned one)."""
+    from baselines import make_controller
+
+    return make_controller(case.controller, env, **case.controller_kwargs)
+
+
+def _orbits(env, schedule_values) -> dict[float, Any]:
+    from eval.orbit import reference_orbit
+
+    return {float(h): reference_orbit(env, h) for h in set(schedule_values)}
+
+
+def run_episode(case: Case, seed: int, floquet_max: float | None, progress: Callable[[int], None] | None = None
+                ) -> tuple[dict[str, Any], Trajectory]:
+    """Simulate one episode of a case; its JSON record and trajectory."""
     env = gym.make(case.env_id, **case.env_kwargs)
     try:
-        controller = make_controller(case.controller, env, **case.controller_kwargs)
-        traj = rollout(env, controller, seed, record_hz=case.record_hz, progress=progress)
+        policy = make_policy(case, env)
+        traj = rollout(env, policy, seed, record_hz=case.record_hz, progress=progress)
+        orbits = _orbits(env, [h for _, h in traj.schedule])
     finally:
         env.close()
     record = {
         "env": case.env_id, "controller": case.controller, "case": case.name, "seed": seed,
         "env_kwargs": case.env_kwargs, "controller_kwargs": case.controller_kwargs,
-        "steps": traj.steps, "wall_seconds": traj.wall_seconds, "metrics": episode_metrics(traj),
+        "steps": traj.steps, "wall_seconds": traj.wall_seconds,
+        "metrics": episode_metrics(traj, orbits, floquet_max),
     }
-    return EpisodeResult(case, seed, _jsonable(record), traj)
+    return jsonable(record), traj
 
 
-def _episode_steps(case: Case) -> int:
+def case_floquet(case: Case, seed: int) -> float | None:
+    """floquet_max of a case at its final H_d, from a settled run without pushes or noise."""
+    from eval.floquet import closed_loop_floquet
+
+    env = gym.make(case.env_id, **case.env_kwargs)
+    h_d = env.unwrapped.task.schedule.values[-1]
+    settle = min(env.unwrapped.config.episode_seconds, FLOQUET_SETTLE_SECONDS)
+    env.close()
+    if h_d <= 0.0:
+        return None
+    kwargs = {**case.env_kwargs, "H_d": h_d, "pushes": None, "obs_noise": 0.0, "episode_seconds": settle + 1e4}
+    env = gym.make(case.env_id, **kwargs)
+    try:
+        result = closed_loop_floquet(env, make_policy(case, env), settle_seconds=settle, seed=seed)
+    finally:
+        env.close()
+    return None if result is None else result.max_magnitude
+
+
+def episode_steps(case: Case) -> int:
+    """Control steps of one episode of a case."""
     env = gym.make(case.env_id, **case.env_kwargs)
     steps = int(round(env.unwrapped.config.episode_seconds / env.unwrapped.control_dt))
     env.close()
     return steps
 
 
-def run_cases(cases: Sequence[Case], seeds: Sequence[int], out_dir: Path, show_progress: bool = True) -> list[EpisodeResult]:
-    """Run every case for every seed; append each episode to ``out_dir/episodes.jsonl`` when done."""
+def _episode_task(case: Case, seed: int, floquet_max: float | None, save_dir: str | None, progress=None):
+    record, traj = run_episode(case, seed, floquet_max, progress)
+    if save_dir is not None:
+        _save_trajectory(Path(save_dir), case.name, seed, traj)
+    return record, traj
+
+
+def _save_trajectory(directory: Path, case: str, seed: int, traj: Trajectory) -> Path:
+    from eval.plots import slug
+
+    directory.mkdir(parents=True, exist_ok=True)
+    path = directory / f"{slug(case)}__seed{seed}.npz"
+    np.savez_compressed(path, **traj.arrays(), schedule=np.asarray(traj.schedule, dtype=float))
+    return path
+
+
+def read_episodes(path: Path) -> list[dict[str, Any]]:
+    """The records of an ``episodes.jsonl``; a last line cut by an interruption is dropped."""
+    if not path.exists():
+        return []
+    records = []
+    lines = path.read_text(encoding="utf-8").splitlines()
+    for i, line in enumerate(lines):
+        if not line.strip():
+            continue
+        try:
+            records.append(json.loads(line))
+        except json.JSONDecodeError:
+            if i == len(lines) - 1:
+                break  # the episode being written when the run was stopped
+            raise ValueError(f"{path}: line {i + 1} is not valid JSON") from None
+    return records
+
+
+def _rewrite_clean(path: Path, records: list[dict[str, Any]]) -> None:
+    with path.open("w", encoding="utf-8") as sink:
+        for rec in records:
+            sink.write(json.dumps(rec) + "\n")
+
+
+class _Backend:
+    """Submit callables and get their results as they complete."""
+
+    def __init__(self, options: RunOptions):
+        self.options = options
+        self._pool = None
+        self._ray = None
+        if options.backend == "ray":
+            try:
+                import ray
+            except ImportError as err:
+                raise ValueError("--backend ray needs Ray: pip install 'lc-envs[ray]'") from err
+            if not ray.is_initialized():
+                ray.init(address=options.ray_address, ignore_reinit_error=True, log_to_driver=False,
+                         include_dashboard=False, **({} if options.ray_address else {"num_cpus": options.workers}))
+            self._ray = ray
+            self._remote = ray.remote(lambda fn, *args: fn(*args))
+        elif options.backend == "process" and options.workers > 1:
+            self._pool = ProcessPoolExecutor(max_workers=options.workers, mp_context=get_context("spawn"))
+        elif options.backend not in ("process", "serial"):
+            raise ValueError(f"backend must be 'serial', 'process' or 'ray', got {options.backend!r}")
+
+    @property
+    def serial(self) -> bool:
+        return self._pool is None and self._ray is None
+
+    def map_unordered(self, fn, arg_list, progress=None):
+        """Yield (args, result) as results come in (``progress`` is passed to serial calls only)."""
+        if self._ray is not None:
+            refs = {self._remote.remote(fn, *args): args for args in arg_list}
+            pending = list(refs)
+            while pending:
+                done, pending = self._ray.wait(pending, num_returns=1)
+                yield refs[done[0]], self._ray.get(done[0])
+        elif self._pool is not None:
+            futures = {self._pool.submit(fn, *args): args for args in arg_list}
+            for fut in as_completed(futures):
+                yield futures[fut], fut.result()
+        else:
+            for args in arg_list:
+                yield args, (fn(*args, progress) if progress is not None else fn(*args))
+
+    def close(self):
+        if self._pool is not None:
+            self._pool.shutdown(cancel_futures=True)
+
+
+def run_cases(cases: Sequence[Case], seeds: Sequence[int], out_dir: Path, options: RunOptions = RunOptions(),
+              resume: bool = False) -> list[EpisodeResult]:
+    """Run every case for every seed (Floquet estimates first, once per case).
+
+    Each finished episode is appended to ``out_dir/episodes.jsonl`` at once. With ``resume``
+    the episodes already there are kept and not run again; without it, an existing
+    non-empty file is an error (nothing done is overwritten).
+    """
     out_dir.mkdir(parents=True, exist_ok=True)
     path = out_dir / "episodes.jsonl"
-    total = sum(_episode_steps(c) for c in cases) * len(seeds)
-    results = []
-    with tqdm(total=total, unit="step", unit_scale=True, disable=not show_progress, dynamic_ncols=True) as bar, \
-            path.open("w", encoding="utf-8") as sink:
-        for case in cases:
-            for seed in seeds:
-                bar.set_description(f"{case.name} seed {seed}")
-                result = run_episode(case, seed, progress=bar.update)
-                sink.write(json.dumps(result.record) + "\n")
+    existing = read_episodes(path)
+    if existing and not resume:
+        raise ValueError(f"{path} already holds {len(existing)} episodes: pass --resume to complete the run, "
+                         "or choose another --out")
+    _rewrite_clean(path, existing)
+    by_name = {c.name: c for c in cases}
+    done = {(r["case"], r["seed"]) for r in existing if r["case"] in by_name}
+    results = [EpisodeResult(by_name[r["case"]], r["seed"], r, None) for r in existing if r["case"] in by_name]
+    todo = [(c, s) for c in cases for s in seeds if (c.name, s) not in done]
+    floquet = {r["case"]: r["metrics"].get("floquet_max") for r in existing}
+    todo_cases = [by_name[name] for name in dict.fromkeys(c.name for c, _ in todo)]
+    needs_floquet = [c for c in todo_cases if c.name not in floquet] if options.floquet else []
+    save_dir = str(out_dir / "trajectories") if options.save_trajectories else None
+
+    backend = _Backend(options)
+    steps = {c.name: episode_steps(c) for c in todo_cases}
+    try:
+        with tqdm(total=sum(steps[c.name] for c, _ in todo), unit="step", unit_scale=True,
+                  disable=not options.show_progress, dynamic_ncols=True) as bar, \
+                path.open("a", encoding="utf-8") as sink:
+            for (case, _), value in backend.map_unordered(case_floquet, [(c, seeds[0]) for c in needs_floquet]):
+                floquet[case.name] = value
+                bar.set_postfix_str(f"floquet {case.name}: {value if value is None else round(value, 4)}")
+            args = [(c, s, floquet.get(c.name), save_dir) for c, s in todo]
+            step_progress = bar.update if backend.serial else None
+            for (case, seed, _, _), (record, traj) in backend.map_unordered(_episode_task, args, step_progress):
+                sink.write(json.dumps(record) + "\n")
                 sink.flush()
                 os.fsync(sink.fileno())
-                results.append(result)
-    return results
-
-
-def _stats(values: list[Any]) -> dict[str, Any]:
-    finite = [float(v) for v in values if v is not None]
-    if not finite:
-        return {"mean": None, "std": None, "n": 0}
-    arr = np.asarray(finite)
-    return {"mean": float(arr.mean()), "std": float(arr.std(ddof=1)) if len(arr) > 1 else 0.0, "n": len(arr)}
-
-
-def summarize(records: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
-    """Per case: controller, env, episodes and mean/std of each scalar and per-phase metric."""
-    by_case: dict[str, list[dict[str, Any]]] = {}
-    for rec in records:
-        by_case.setdefault(rec["case"], []).append(rec)
-    summary = {}
-    for case, recs in by_case.items():
-        metrics = {name: _stats([r["metrics"].get(name) for r in recs]) for name in METRIC_NAMES}
-        n_phases = min(len(r["metrics"].get("phases", [])) for r in recs)
-        phases = []
-        for k in range(n_phases):
-            entries = [r["metrics"]["phases"][k] for r in recs]
-            phases.append({"H_d": entries[0]["H_d"], "start": entries[0]["start"], "stop": entries[0]["stop"],
-                           **{m: _stats([e[m] for e in entries]) for m in PHASE_METRICS}})
-        summary[case] = {
-            "env": recs[0]["env"], "controller": recs[0]["controller"], "episodes": len(recs),
-            "seeds": [r["seed"] for r in recs], "diverged": sum(bool(r["metrics"].get("diverged")) for r in recs),
-            "metrics": metrics, "phases": phases,
-        }
-    return summary
-
-
-def _fmt(stat: dict[str, Any]) -> str:
-    if stat["mean"] is None:
-        return "–"
-    mean, std = stat["mean"], stat["std"]
-    text = f"{mean:.4g}"
-    return text + (f" ± {std:.2g}" if stat["n"] > 1 else "")
-
-
-TABLE_METRICS = ("energy_rmse", "H_final_mean", "constraint_rmse", "convergence_time", "motor_work_pos",
-                 "motor_power_final", "peak_torque", "torque_sq_integral")
-PHASE_METRICS = ("energy_rmse", "H_final_mean", "constraint_rmse", "motor_power_final")
-
-
-def summary_table(summary: dict[str, dict[str, Any]]) -> str:
-    """Markdown table: one row per case, mean ± std over seeds."""
-    head = "| case | controller | episodes | " + " | ".join(TABLE_METRICS) + " |"
-    lines = [head, "|" + "---|" * (3 + len(TABLE_METRICS))]
-    for case, s in summary.items():
-        cells = [_fmt(s["metrics"][m]) for m in TABLE_METRICS]
-        lines.append(f"| {case} | {s['controller']} | {s['episodes']} | " + " | ".join(cells) + " |")
-    return "\n".join(lines)
-
-
-def evaluate_checks(scenario: Scenario | None, summary: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
-    """The scenario's expectations with their outcome (skipped where a case is missing)."""
-    out = []
-    for check in (scenario.checks if scenario else ()):
-        try:
-            passed, measured = check.test(summary)
-        except (KeyError, TypeError, IndexError) as err:
-            out.append({"check": check.description, "passed": None, "measured": f"not evaluated ({err})"})
-            continue
-        out.append({"check": check.description, "passed": bool(passed), "measured": measured})
-    return out
-
-
-def write_summary(out_dir: Path, summary: dict[str, dict[str, Any]], checks: list[dict[str, Any]],
-                  title: str, description: str = "") -> str:
-    """Write ``summary.json`` and ``summary.md``; return the markdown."""
-    (out_dir / "summary.json").write_text(json.dumps(_jsonable({"title": title, "description": description,
-                                                                "cases": summary, "checks": checks}), indent=2))
-    parts = [f"# {title}", "", description, "", summary_table(summary), ""]
-    phase_rows = [(case, p) for case, s in summary.items() for p in s["phases"]] if any(
-        len(s["phases"]) > 1 for s in summary.values()) else []
-    if phase_rows:
-        parts += ["Per phase (final 20 % of each constant-H_d segment):", "",
-                  "| case | H_d | segment [s] | " + " | ".join(PHASE_METRICS) + " |", "|---|---|---|" + "---|" * len(PHASE_METRICS)]
-        parts += [f"| {case} | {p['H_d']:g} | {p['start']:g}–{p['stop']:g} | "
-                  + " | ".join(_fmt(p[m]) for m in PHASE_METRICS) + " |" for case, p in phase_rows]
-        parts.append("")
-    if checks:
-        parts += ["| expectation | result | measured |", "|---|---|---|"]
-        for c in checks:
-            result = {True: "pass", False: "FAIL", None: "n/a"}[c["passed"]]
-            parts.append(f"| {c['check']} | {result} | {c['measured']} |")
-        parts.append("")
-    text = "\n".join(parts)
-    (out_dir / "summary.md").write_text(text)
-    return text
+                results.append(EpisodeResult(case, seed, record, traj))
+                bar.set_postfix_str(f"{case.name} seed {seed}")
+                if not backend.serial:
+                    bar.update(steps[case.name])
+    finally:
+        backend.close()
+    order = {(c.name, s): i for i, (c, s) in enumerate((c, s) for c in cases for s in seeds)}
+    return sorted(results, key=lambda r: order.get((r.case.name, r.seed), len(order)))

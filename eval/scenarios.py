@@ -229,6 +229,56 @@ CASCADE_VARIANTS = Scenario(
     ),
 )
 
+# --- robustness sweeps ------------------------------------------------------------------------
+
+
+def _sweep(name: str, description: str, env_id: str, env_kwargs: dict[str, Any],
+           groups: tuple[tuple[str, str, dict[str, Any]], ...], parameter: str, values: tuple[float, ...],
+           apply: Callable[[float], tuple[dict[str, Any], dict[str, Any]]],
+           metrics: tuple[str, ...] = ("energy_rmse", "orbit_error")) -> Scenario:
+    """A sweep: every group (label, controller, options) at every value; apply(value) gives the
+    (env keywords, controller options) that the value sets."""
+    cases = []
+    for label, controller, ctrl_kwargs in groups:
+        for value in values:
+            env_update, ctrl_update = apply(value)
+            cases.append(Case(f"{label}@{value:g}", env_id, controller, {**env_kwargs, **env_update},
+                              {**ctrl_kwargs, **ctrl_update}, sweep_value=value, group=label))
+    return Scenario(name=name, description=description, cases=tuple(cases), episodes=3,
+                    sweep=Sweep(parameter, metrics))
+
+
+_ELASTIC_SWEEP_ENV = {"H_d": 1.0, "episode_seconds": 10.0, "initial_state": "random", "torque_limit": 1e4}
+_ELASTIC_GROUPS = (("elastic-lc", "elastic-lc", {}),
+                   ("cascaded-full", "cascaded", {"K_tau": 1e4, "D_tau": 160.0, "feedforward": "full"}))
+_FRICTION_SWEEP_ENV = {"H_d": FRICTION_H_D, "episode_seconds": 20.0, "initial_state": "random"}
+_ADAPTIVE_GROUPS = (("friction-lc", "friction-lc", {}), ("friction-lc+projection", "friction-lc", {"projection": True}))
+_DEFAULT_FRICTION = 0.25
+
+SWEEPS = (
+    _sweep("sweep-mass", "Controller-model mass error: ElasticArm, every link mass and inertia of the controller's "
+           "model scaled by 0.7 ... 1.3 (plant nominal), 3 seeded random starts per point",
+           _E, _ELASTIC_SWEEP_ENV, _ELASTIC_GROUPS, "controller model mass scale", (0.7, 0.85, 1.0, 1.15, 1.3),
+           lambda v: ({}, {"model_mass_scale": v})),
+    _sweep("sweep-friction", "Plant friction 0.5 ... 3 times the default (f_v = f_c = 0.25 on every joint): "
+           "FrictionArm, rigid-lc against friction-lc", _F, _FRICTION_SWEEP_ENV,
+           (("rigid-lc", "rigid-lc", {}), ("friction-lc", "friction-lc", {})), "friction scale",
+           (0.5, 1.0, 1.5, 2.0, 3.0),
+           lambda v: ({"viscous_friction": v * _DEFAULT_FRICTION, "coulomb_friction": v * _DEFAULT_FRICTION}, {}),
+           metrics=("energy_rmse", "H_final_mean", "orbit_error")),
+    _sweep("sweep-obs-noise", "Observation noise (std on every joint angle and velocity, rad and rad/s): "
+           "FrictionArm, the adaptive law with and without projection", _F, _FRICTION_SWEEP_ENV, _ADAPTIVE_GROUPS,
+           "observation noise std", (0.0, 1e-4, 1e-3, 3e-3, 1e-2), lambda v: ({"obs_noise": v}, {})),
+    _sweep("sweep-delay", "Actuation delay of 0 ... 8 control periods (1 ms each): ElasticArm, elastic-lc against "
+           "the cascade with full feedforward", _E, _ELASTIC_SWEEP_ENV, _ELASTIC_GROUPS, "action delay [control periods]",
+           (0, 1, 2, 4, 8), lambda v: ({"action_delay": int(v)}, {})),
+    _sweep("sweep-push", "Push magnitude: one upward impulse at the palm at 10 s, 0 ... 3 N s: FrictionArm, the "
+           "adaptive law with and without projection", _F, _FRICTION_SWEEP_ENV, _ADAPTIVE_GROUPS,
+           "push impulse [N s]", (0.0, 0.5, 1.0, 2.0, 3.0),
+           lambda v: ({"pushes": [{"time": 10.0, "site": "palm", "impulse": [0.0, 0.0, v]}] if v > 0 else None}, {}),
+           metrics=("energy_rmse", "H_final_mean", "orbit_error")),
+)
+
 # --- the quick default run -------------------------------------------------------------------
 
 _QUICK_ELASTIC = {"episode_seconds": 5.0, "initial_state": "random"}
@@ -246,7 +296,7 @@ DEFAULT = Scenario(
 )
 
 SCENARIOS: dict[str, Scenario] = {s.name: s for s in (DEFAULT, ELASTIC_PAPER, CASCADE_VARIANTS, FRICTION_PAPER,
-                                                      FRICTION_BIGPUSH, FRICTION_SWEEP)}
+                                                      FRICTION_BIGPUSH, FRICTION_SWEEP, *SWEEPS)}
 
 
 def get_scenario(name: str) -> Scenario:

@@ -16,6 +16,7 @@ configuration, ``info`` with the reward terms), with these differences:
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 from abc import abstractmethod
 from importlib import resources
@@ -57,6 +58,10 @@ class EnvConfig:
         effort_weight: reward weight of ‖u‖² [1/(N m)²].
         torque_limit: motor torque limit [N m], one number or one per motor.
         max_joint_velocity: any |q̇| or motor speed above it [rad/s] counts as divergence.
+        obs_noise: standard deviation of Gaussian noise added to the plant-state part of each
+            observation (its units: rad, rad/s); H_d and ``info`` stay exact. Seeded by reset.
+        action_delay: the motors apply the action received this many control periods earlier
+            (zero torque until the first one arrives); an integer >= 0.
     """
 
     H_d: float | list = 1.0
@@ -71,6 +76,8 @@ class EnvConfig:
     effort_weight: float = 1e-5
     torque_limit: float | list = 500.0
     max_joint_velocity: float = 200.0
+    obs_noise: float = 0.0
+    action_delay: int = 0
 
     @classmethod
     def from_kwargs(cls, env_id: str, kwargs: dict[str, Any]) -> EnvConfig:
@@ -92,6 +99,11 @@ class EnvConfig:
         for name in ("energy_weight", "constraint_weight", "effort_weight"):
             setattr(self, name, as_scalar(getattr(self, name), name, low=0.0))
         self.max_joint_velocity = as_scalar(self.max_joint_velocity, "max_joint_velocity", low=0.0, low_inclusive=False)
+        self.obs_noise = as_scalar(self.obs_noise, "obs_noise", low=0.0)
+        if isinstance(self.action_delay, bool) or not isinstance(self.action_delay, (int, float, np.integer)) \
+                or not float(self.action_delay).is_integer() or self.action_delay < 0:
+            raise ValueError(f"action_delay must be an integer >= 0 (control periods), got {self.action_delay!r}")
+        self.action_delay = int(self.action_delay)
 
 
 class LimitCycleEnv(MujocoEnv):
@@ -144,6 +156,8 @@ class LimitCycleEnv(MujocoEnv):
         self.action_space = spaces.Box(-limit.astype(np.float32), limit.astype(np.float32), dtype=np.float32)
         self._needs_reset = True
         self._last_obs = np.zeros(n_obs)
+        self._noise_mask = np.array([i not in range(*self.obs_slices["H_d"].indices(n_obs)) for i in range(n_obs)])
+        self._pending: collections.deque[np.ndarray] = collections.deque()
 
     # --- to be defined by the plants ------------------------------------------------------
 
@@ -221,7 +235,8 @@ class LimitCycleEnv(MujocoEnv):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         options = dict(options or {})
         state_keys = [k for k in self.obs_slices if k != "H_d"]
-        check_keys(options, ["initial_state", *state_keys], f"reset option(s) for {self.env_id}")
+        check_keys(options, ["initial_state", "pending_actions", *state_keys], f"reset option(s) for {self.env_id}")
+        pending = options.pop("pending_actions", None)
         name = options.pop("initial_state", self.config.initial_state)
         if name not in ("paper", "equilibrium", "random"):
             raise ValueError(f"options['initial_state'] must be 'paper', 'equilibrium' or 'random', got {name!r}")
@@ -232,12 +247,26 @@ class LimitCycleEnv(MujocoEnv):
         self.set_state(qpos, qvel)
         self.pushes.reset()
         self._needs_reset = False
+        self._pending = collections.deque(np.zeros(self.model.nu) for _ in range(self.config.action_delay))
+        if pending is not None:
+            self._set_pending(pending)
         obs = self._get_obs()
         self._last_obs = obs
         info = self._task_info(self.task.terms(*self.link_state(), self.time), np.zeros(self.model.nu))
         if self.render_mode == "human":
             self.render()
         return obs, info
+
+    def pending_actions(self) -> list[np.ndarray]:
+        """The actions received but not yet applied (oldest first; ``action_delay`` of them)."""
+        return [a.copy() for a in self._pending]
+
+    def _set_pending(self, pending) -> None:
+        actions = [self._check_action(a) for a in pending]
+        if len(actions) != self.config.action_delay:
+            raise ValueError(f"options['pending_actions'] must hold action_delay = {self.config.action_delay} actions, "
+                             f"got {len(actions)}")
+        self._pending = collections.deque(actions)
 
     def _override_state(self, qpos: np.ndarray, qvel: np.ndarray, parts: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
         for key, value in parts.items():
@@ -254,6 +283,9 @@ class LimitCycleEnv(MujocoEnv):
         if self._needs_reset:
             raise RuntimeError(f"{self.env_id}: call reset() before step() (the episode has ended or not begun)")
         u = self._check_action(action)
+        if self._pending:  # actuation delay: apply the oldest pending action
+            self._pending.append(u)
+            u = self._pending.popleft()
         self.data.ctrl[:] = u
         m, d = self.model, self.data
         t_expected = d.time + self.dt
@@ -327,8 +359,10 @@ class LimitCycleEnv(MujocoEnv):
 
     def _get_obs(self) -> np.ndarray:
         d = self.data
-        obs = np.concatenate((d.qpos, d.qvel, (self.task.schedule(d.time),)))
-        return obs[self._obs_index]
+        obs = np.concatenate((d.qpos, d.qvel, (self.task.schedule(d.time),)))[self._obs_index]
+        if self.config.obs_noise > 0.0:
+            obs[self._noise_mask] += self.config.obs_noise * self.np_random.standard_normal(int(self._noise_mask.sum()))
+        return obs
 
     def _observation_index(self) -> np.ndarray:
         """Indices into [qpos; qvel; H_d] that give the observation, in ``obs_slices`` order."""

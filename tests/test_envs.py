@@ -209,3 +209,33 @@ def test_rgb_render_is_not_blank(env_id):
     env.close()
     assert frame.ndim == 3 and frame.shape[2] == 3 and frame.dtype == np.uint8
     assert frame.std() > 10.0
+
+
+def test_observation_noise_is_seeded_and_leaves_info_exact():
+    env = gym.make("lc_envs/FrictionArm-v0", obs_noise=0.01).unwrapped
+    obs, info = env.reset(seed=4)
+    q, _ = env.link_state()
+    noise = obs[env.obs_slices["q"]] - q
+    assert 0.001 < np.abs(noise).max() < 0.05
+    assert obs[env.obs_slices["H_d"]][0] == info["H_d"]  # H_d is not noised
+    again, _ = gym.make("lc_envs/FrictionArm-v0", obs_noise=0.01).unwrapped.reset(seed=4)
+    np.testing.assert_array_equal(obs, again)
+    with pytest.raises(ValueError, match="obs_noise"):
+        gym.make("lc_envs/FrictionArm-v0", obs_noise=-1.0)
+
+
+def test_action_delay_applies_earlier_actions():
+    env = gym.make("lc_envs/ElasticArm-v0", action_delay=2).unwrapped
+    env.reset(seed=0)
+    applied = []
+    for k in range(4):
+        env.step(np.full(3, float(k + 1)))
+        applied.append(env.data.ctrl.copy())
+    np.testing.assert_array_equal(np.array(applied)[:, 0], [0.0, 0.0, 1.0, 2.0])
+    assert [a[0] for a in env.pending_actions()] == [3.0, 4.0]
+    env.reset(seed=0, options={"pending_actions": [np.full(3, 7.0), np.full(3, 8.0)]})
+    env.step(np.zeros(3))
+    assert env.data.ctrl[0] == 7.0
+    for bad in (-1, 1.5, "two"):
+        with pytest.raises((ValueError, TypeError), match="action_delay"):
+            gym.make("lc_envs/ElasticArm-v0", action_delay=bad)

@@ -1,0 +1,109 @@
+"""Aggregates over seeds: mean, std and a 95 % bootstrap confidence interval of every metric.
+
+The interval is the percentile bootstrap of the mean (2000 resamples with a fixed seed, so
+the same episodes give the same interval); with a single episode it collapses to the value.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from eval.metrics import METRIC_NAMES
+
+__all__ = ["stats", "summarize", "summary_table", "phase_table", "evaluate_checks", "TABLE_METRICS", "PHASE_METRICS"]
+
+BOOTSTRAP_RESAMPLES = 2000
+CONFIDENCE = 0.95
+
+TABLE_METRICS = ("energy_rmse", "H_final_mean", "constraint_rmse", "orbit_error", "period", "amplitude",
+                 "floquet_max", "convergence_time", "motor_work_pos", "motor_power_final", "peak_torque")
+PHASE_METRICS = ("energy_rmse", "H_final_mean", "constraint_rmse", "orbit_error", "motor_power_final")
+
+
+def stats(values: Sequence[Any]) -> dict[str, Any]:
+    """mean, std (ddof=1), 95 % bootstrap CI of the mean, and n of the non-null values."""
+    finite = np.array([float(v) for v in values if v is not None], dtype=float)
+    if finite.size == 0:
+        return {"mean": None, "std": None, "ci_low": None, "ci_high": None, "n": 0}
+    mean = float(finite.mean())
+    if finite.size == 1:
+        return {"mean": mean, "std": 0.0, "ci_low": mean, "ci_high": mean, "n": 1}
+    rng = np.random.default_rng(0)
+    means = finite[rng.integers(0, finite.size, size=(BOOTSTRAP_RESAMPLES, finite.size))].mean(axis=1)
+    lo, hi = np.quantile(means, [(1 - CONFIDENCE) / 2, (1 + CONFIDENCE) / 2])
+    return {"mean": mean, "std": float(finite.std(ddof=1)), "ci_low": float(lo), "ci_high": float(hi),
+            "n": int(finite.size)}
+
+
+def summarize(records: Sequence[dict[str, Any]], case_order: Sequence[str] | None = None) -> dict[str, dict[str, Any]]:
+    """Per case: env, controller, episodes, seeds and the statistics of each scalar and per-phase metric."""
+    by_case: dict[str, list[dict[str, Any]]] = {}
+    for rec in sorted(records, key=lambda r: r["seed"]):
+        by_case.setdefault(rec["case"], []).append(rec)
+    names = [c for c in (case_order or []) if c in by_case] + [c for c in by_case if c not in (case_order or [])]
+    summary = {}
+    for case in names:
+        recs = by_case[case]
+        metrics = {name: stats([r["metrics"].get(name) for r in recs]) for name in METRIC_NAMES}
+        n_phases = min(len(r["metrics"].get("phases", [])) for r in recs)
+        phases = []
+        for k in range(n_phases):
+            entries = [r["metrics"]["phases"][k] for r in recs]
+            phases.append({"H_d": entries[0]["H_d"], "start": entries[0]["start"], "stop": entries[0]["stop"],
+                           **{m: stats([e.get(m) for e in entries]) for m in PHASE_METRICS}})
+        summary[case] = {
+            "env": recs[0]["env"], "controller": recs[0]["controller"], "episodes": len(recs),
+            "seeds": [r["seed"] for r in recs], "diverged": sum(bool(r["metrics"].get("diverged")) for r in recs),
+            "env_kwargs": recs[0].get("env_kwargs", {}), "controller_kwargs": recs[0].get("controller_kwargs", {}),
+            "metrics": metrics, "phases": phases,
+        }
+    return summary
+
+
+def fmt(stat: dict[str, Any], ci: bool = True) -> str:
+    """'mean ± std [ci_low, ci_high]' (the spread only with several episodes)."""
+    if stat["mean"] is None:
+        return "–"
+    text = f"{stat['mean']:.4g}"
+    if stat["n"] > 1:
+        text += f" ± {stat['std']:.2g}"
+        if ci:
+            text += f" [{stat['ci_low']:.3g}, {stat['ci_high']:.3g}]"
+    return text
+
+
+def summary_table(summary: dict[str, dict[str, Any]], metrics: Sequence[str] = TABLE_METRICS, ci: bool = True) -> str:
+    """Markdown table: one row per case, mean ± std [95 % CI] over seeds."""
+    lines = ["| case | controller | episodes | " + " | ".join(metrics) + " |", "|" + "---|" * (3 + len(metrics))]
+    for case, s in summary.items():
+        cells = [fmt(s["metrics"][m], ci) for m in metrics]
+        lines.append(f"| {case} | {s['controller']} | {s['episodes']} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def phase_table(summary: dict[str, dict[str, Any]], ci: bool = True) -> str:
+    """Markdown table of the per-phase metrics, or '' with a single phase everywhere."""
+    rows = [(case, p) for case, s in summary.items() for p in s["phases"]]
+    if not any(len(s["phases"]) > 1 for s in summary.values()):
+        return ""
+    lines = ["| case | H_d | segment [s] | " + " | ".join(PHASE_METRICS) + " |",
+             "|---|---|---|" + "---|" * len(PHASE_METRICS)]
+    lines += [f"| {case} | {p['H_d']:g} | {p['start']:g}–{p['stop']:g} | " + " | ".join(fmt(p[m], ci) for m in PHASE_METRICS)
+              + " |" for case, p in rows]
+    return "\n".join(lines)
+
+
+def evaluate_checks(checks, summary: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
+    """A scenario's expectations with their outcome (not evaluated where a case or value is missing)."""
+    out = []
+    for check in checks:
+        try:
+            passed, measured = check.test(summary)
+        except (KeyError, TypeError, IndexError) as err:
+            out.append({"check": check.description, "passed": None, "measured": f"not evaluated ({err!r})"})
+            continue
+        out.append({"check": check.description, "passed": bool(passed), "measured": measured})
+    return out
