@@ -39,6 +39,8 @@ def _parser() -> argparse.ArgumentParser:
     what.add_argument("--summarize", type=Path, metavar="DIR",
                       help="rebuild summary.json/summary.md/report.md (and plots) of DIR from its episodes.jsonl")
     p.add_argument("--controller", action="append", default=[], help="controller name (repeatable; with --env)")
+    p.add_argument("--policy", action="append", default=[], type=Path, metavar="DIR",
+                   help="an lc-train run directory (repeatable): evaluate its policy beside the controllers")
     p.add_argument("--env-kwargs", default="{}", help="JSON object of keywords for gym.make (with --env)")
     p.add_argument("--controller-kwargs", default="{}", help="JSON object of controller options (with --env)")
     p.add_argument("--episodes", type=int, default=None, help="episodes per case (seeds S, S+1, ...)")
@@ -80,13 +82,26 @@ def _list() -> str:
 
 
 def _adhoc_scenario(args, parser) -> Scenario:
-    if not args.controller:
+    if args.env and not args.controller:
         parser.error("--env needs at least one --controller")
     env_kwargs = _json_arg(parser, args.env_kwargs, "--env-kwargs")
     env_kwargs.setdefault("initial_state", "random")
     ctrl_kwargs = _json_arg(parser, args.controller_kwargs, "--controller-kwargs")
-    cases = tuple(Case(name, args.env, name, env_kwargs, ctrl_kwargs) for name in args.controller)
-    return Scenario(name="adhoc", description=f"{args.env}: {', '.join(args.controller)}", cases=cases)
+    cases = [Case(name, args.env, name, env_kwargs, ctrl_kwargs) for name in args.controller]
+    for directory in args.policy:
+        from baselines.learned import read_config
+
+        config = read_config(directory)
+        plant = config["env_id"].replace("Residual-v0", "-v0")
+        if args.env and args.env.replace("Residual-v0", "-v0") != plant:
+            parser.error(f"--policy {directory} was trained on {plant}, not on --env {args.env}")
+        label = f"{config['algo']}+{config['base']}"
+        names = {c.name for c in cases}
+        name = directory.name if directory.name not in names else f"{directory.name}-{len(cases)}"
+        cases.append(Case(name, config["env_id"], label, {**config["env_kwargs"], **env_kwargs},
+                          policy_dir=str(directory)))
+    what = [args.env] if args.env else []
+    return Scenario(name="adhoc", description=", ".join(what + [c.name for c in cases]), cases=tuple(cases))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -107,7 +122,10 @@ def main(argv: list[str] | None = None) -> int:
         if args.summarize is not None:
             print(summarize_dir(args.summarize, plots=not args.no_plots))
             return 0
-        scenario = _adhoc_scenario(args, parser) if args.env else get_scenario(args.scenario or "default")
+        adhoc = args.env or args.policy
+        if adhoc and args.scenario:
+            parser.error("--policy and --env make their own cases; they do not combine with --scenario")
+        scenario = _adhoc_scenario(args, parser) if adhoc else get_scenario(args.scenario or "default")
         episodes = args.episodes if args.episodes is not None else scenario.episodes
         if episodes < 1:
             parser.error("--episodes must be >= 1")

@@ -73,7 +73,8 @@ def load_trajectory(path: Path) -> Trajectory:
     data = np.load(path)
     arrays = {k: data[k] for k in SERIES}
     return Trajectory(**arrays, torque_sq_integral=float("nan"), motor_work_pos=float("nan"),
-                      peak_torque=float("nan"), steps=len(arrays["t"]) - 1, episode_seconds=float(arrays["t"][-1]),
+                      peak_torque=float("nan"), steps=len(arrays["t"]) - 1, total_reward=float("nan"),
+                      episode_seconds=float(arrays["t"][-1]),
                       truncation_reason=None, wall_seconds=float("nan"), schedule=data["schedule"].tolist())
 
 

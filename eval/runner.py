@@ -79,7 +79,11 @@ def jsonable(value: Any) -> Any:
 
 
 def make_policy(case: Case, env):
-    """The policy of a case: an analytic controller from the registry (or a learned one)."""
+    """The policy of a case: a trained one (``policy_dir``) or an analytic controller from the registry."""
+    if case.policy_dir is not None:
+        from baselines.learned import LearnedPolicy
+
+        return LearnedPolicy(case.policy_dir)
     from baselines import make_controller
 
     return make_controller(case.controller, env, **case.controller_kwargs)
@@ -111,9 +115,15 @@ def run_episode(case: Case, seed: int, floquet_max: float | None, progress: Call
 
 
 def case_floquet(case: Case, seed: int) -> float | None:
-    """floquet_max of a case at its final H_d, from a settled run without pushes or noise."""
+    """floquet_max of a case at its final H_d, from a settled run without pushes or noise.
+
+    None for trained policies: their base controller's state lives inside the environment
+    wrapper, which ``reset`` re-initializes, so the return map cannot be set up through it.
+    """
     from eval.floquet import closed_loop_floquet
 
+    if case.policy_dir is not None:
+        return None
     env = gym.make(case.env_id, **case.env_kwargs)
     h_d = env.unwrapped.task.schedule.values[-1]
     settle = min(env.unwrapped.config.episode_seconds, FLOQUET_SETTLE_SECONDS)
@@ -132,7 +142,11 @@ def case_floquet(case: Case, seed: int) -> float | None:
 def episode_steps(case: Case) -> int:
     """Control steps of one episode of a case."""
     env = gym.make(case.env_id, **case.env_kwargs)
-    steps = int(round(env.unwrapped.config.episode_seconds / env.unwrapped.control_dt))
+    try:
+        repeat = env.get_wrapper_attr("action_repeat")
+    except AttributeError:
+        repeat = 1
+    steps = int(np.ceil(env.unwrapped.config.episode_seconds / (env.unwrapped.control_dt * repeat) - 1e-9))
     env.close()
     return steps
 

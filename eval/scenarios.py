@@ -27,6 +27,8 @@ class Case:
         record_hz: recorded samples per simulated second (metrics use the recorded series).
         sweep_value: the swept parameter's value, in a sweep scenario.
         group: the line this case belongs to in a sweep plot (default: the controller).
+        policy_dir: an ``lc-train`` run directory: the case runs that trained policy (on the
+            residual environment ``env_id``) instead of a registry controller.
     """
 
     name: str
@@ -37,6 +39,7 @@ class Case:
     record_hz: float = 1000.0
     sweep_value: float | None = None
     group: str | None = None
+    policy_dir: str | None = None
 
     @property
     def label(self) -> str:

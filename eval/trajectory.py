@@ -40,6 +40,7 @@ class Trajectory:
     motor_work_pos: float
     peak_torque: float
     steps: int
+    total_reward: float
     episode_seconds: float
     truncation_reason: str | None
     wall_seconds: float
@@ -63,8 +64,7 @@ def rollout(env, policy, seed: int | None, record_hz: float = 1000.0, progress=N
         reset_options: passed to ``env.reset``.
     """
     base = env.unwrapped
-    dt = base.control_dt
-    every = max(1, int(round(1.0 / (record_hz * dt))))
+    every = max(1, int(round(1.0 / (record_hz * base.control_dt))))
     start = time.perf_counter()
     obs, info = env.reset(seed=seed, options=reset_options)
     policy.reset(obs)
@@ -82,18 +82,20 @@ def rollout(env, policy, seed: int | None, record_hz: float = 1000.0, progress=N
             rows[key].append(value)
 
     record(info, u_prev)
-    sq, work, peak = 0.0, 0.0, 0.0
-    steps, reason = 0, None
+    sq, work, peak, total_reward = 0.0, 0.0, 0.0, 0.0
+    steps, reason, t_prev = 0, None, info["time"]
     while True:
         action = policy.act(obs)
-        obs, _, terminated, truncated, info = env.step(action)
+        obs, reward, terminated, truncated, info = env.step(action)
         steps += 1
+        total_reward += float(reward)
         if "H" not in info:  # diverged: the step carries no task terms
             reason = info.get("truncation_reason")
             break
         u = base.data.ctrl.copy()  # the applied (clipped) torques
-        sq += float(u @ u) * dt
-        work += max(0.0, info["motor_power"]) * dt
+        step_dt, t_prev = info["time"] - t_prev, info["time"]  # > dt with an action repeat
+        sq += float(u @ u) * step_dt
+        work += max(0.0, info["motor_power"]) * step_dt
         peak = max(peak, float(np.abs(u).max()))
         if steps % every == 0 or terminated or truncated:
             record(info, u)
@@ -106,5 +108,6 @@ def rollout(env, policy, seed: int | None, record_hz: float = 1000.0, progress=N
         progress(steps % 1000)
     arrays = {k: np.asarray(v, dtype=float) for k, v in rows.items()}
     return Trajectory(**arrays, torque_sq_integral=sq, motor_work_pos=work, peak_torque=peak, steps=steps,
+                      total_reward=total_reward,
                       episode_seconds=base.config.episode_seconds, truncation_reason=reason,
                       wall_seconds=time.perf_counter() - start, schedule=base.task.schedule.as_list())

@@ -3,7 +3,10 @@
 Importing the package registers
 
 - ``lc_envs/ElasticArm-v0``: Paper E's 3-link elastic-joint arm (:mod:`lc_envs.elastic_arm`);
-- ``lc_envs/FrictionArm-v0``: Paper F's 6-DoF arm with joint friction (:mod:`lc_envs.friction_arm`).
+- ``lc_envs/FrictionArm-v0``: Paper F's 6-DoF arm with joint friction (:mod:`lc_envs.friction_arm`);
+- ``lc_envs/ElasticArmResidual-v0``, ``lc_envs/FrictionArmResidual-v0``: the same plants with
+  a residual action on top of their analytic controller and task features in the
+  observation (:mod:`lc_envs.wrappers`).
 """
 
 import os
@@ -29,4 +32,10 @@ _ENVS = {
 for _env_id, _entry_point in _ENVS.items():
     if _env_id not in registry:
         # the environments end their episodes themselves (keyword episode_seconds)
-        register(id=_env_id, entry_point=_entry_point, disable_env_checker=False)
+        register(id=_env_id, entry_point=_entry_point)
+
+# residual-RL versions: each plant with its analytic base controller (lc_envs.wrappers)
+for _plant_id in list(_ENVS):
+    _residual_id = _plant_id.replace("-v0", "Residual-v0")
+    if _residual_id not in registry:
+        register(id=_residual_id, entry_point="lc_envs.wrappers:make_residual_env", kwargs={"plant_id": _plant_id})
