@@ -93,6 +93,7 @@ class OrbitEvalCallback(BaseCallback):
         self.vecnorm = vecnorm
         self.best = np.inf
         self._next = eval_freq
+        self._last = -1
         self._start = time.perf_counter()
 
     def _on_step(self) -> bool:
@@ -102,13 +103,15 @@ class OrbitEvalCallback(BaseCallback):
         return True
 
     def _on_training_end(self) -> None:
-        self.evaluate()  # the final model is always evaluated (and a best model always exists)
+        if self._last != self.num_timesteps:  # the final model is always evaluated: a best model exists
+            self.evaluate()
 
     def evaluate(self) -> dict[str, float]:
         from eval.metrics import episode_metrics
         from eval.orbit import reference_orbit
         from eval.trajectory import rollout
 
+        self._last = self.num_timesteps
         policy = _ModelPolicy(self.model, self.vecnorm)
         rows = []
         for k in range(self.n_episodes):

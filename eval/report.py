@@ -28,7 +28,7 @@ import numpy as np
 from eval.plots import plot_energy_comparison, plot_episode, plot_kinetic_energy_split, plot_sweep, slug
 from eval.runner import EpisodeResult, jsonable, read_episodes
 from eval.scenarios import Case, Scenario, get_scenario
-from eval.summary import evaluate_checks, fmt, phase_table, summarize, summary_table
+from eval.summary import evaluate_checks, phase_table, summarize, summary_table
 from eval.trajectory import SERIES, Trajectory
 
 __all__ = ["finish_run", "summarize_dir", "write_run_info", "versions"]
