@@ -58,6 +58,11 @@ def test_lc_eval_help():
     assert proc.returncode == 0 and "usage" in proc.stdout.lower() and "--scenario" in proc.stdout
 
 
-def test_lc_train_says_not_yet_available():
-    proc = _run("baselines.train_cli")
-    assert proc.returncode != 0 and "not yet available" in proc.stderr
+def test_lc_train_help_and_errors(tmp_path):
+    proc = _run("baselines.train_cli", "--help")
+    assert proc.returncode == 0 and "--timesteps" in proc.stdout and "--base" in proc.stdout
+    proc = _run("baselines.train_cli", "--env", "lc_envs/Nope-v0", "--timesteps", "10", "--out", str(tmp_path))
+    assert proc.returncode == 2 and "no residual environment" in proc.stderr
+    proc = _run("baselines.train_cli", "--env", "lc_envs/FrictionArm-v0", "--timesteps", "10", "--out", str(tmp_path),
+                "--env-kwargs", '{"scale": -1}')
+    assert proc.returncode == 2 and "scale" in proc.stderr
