@@ -16,16 +16,16 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["ALGORITHMS", "LearnedPolicy", "read_config"]
-
-
-def _algorithms() -> dict[str, Any]:
-    from stable_baselines3 import PPO, SAC, TD3
-
-    return {"sac": SAC, "td3": TD3, "ppo": PPO}
-
+__all__ = ["ALGORITHMS", "LearnedPolicy", "algorithm_class", "read_config"]
 
 ALGORITHMS = ("sac", "td3", "ppo")
+
+
+def algorithm_class(name: str):
+    """The SB3 class of an algorithm name (``sac``, ``td3``, ``ppo``)."""
+    from stable_baselines3 import PPO, SAC, TD3
+
+    return {"sac": SAC, "td3": TD3, "ppo": PPO}[name]
 
 
 def read_config(directory: str | Path) -> dict[str, Any]:
@@ -49,7 +49,7 @@ class LearnedPolicy:
     def __init__(self, directory: str | Path, model_file: str = "model.zip"):
         self.directory = Path(directory)
         self.config = read_config(self.directory)
-        algo = _algorithms()[self.config["algo"]]
+        algo = algorithm_class(self.config["algo"])
         self.model = algo.load(self.directory / model_file, device="cpu")
         self._obs_rms = None
         stats_path = self.directory / "vecnormalize.pkl"

@@ -32,7 +32,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNorm
 from tqdm import tqdm
 
 import lc_envs  # noqa: F401
-from baselines.learned import ALGORITHMS, _algorithms
+from baselines.learned import ALGORITHMS, algorithm_class
 
 __all__ = ["train", "residual_env_id", "EVAL_SEED_OFFSET", "DEFAULT_HYPERPARAMS"]
 
@@ -204,7 +204,7 @@ def train(env_id: str, base: str | None, algo: str, timesteps: int, seed: int, o
         vecnorm = VecNormalize.load(stats, venv) if resume and stats.exists() else \
             VecNormalize(venv, norm_obs=True, norm_reward=False)
         venv = vecnorm
-    cls = _algorithms()[algo]
+    cls = algorithm_class(algo)
     if resume:
         model = cls.load(out_dir / "model.zip", env=venv, device="cpu", tensorboard_log=str(out_dir / "tb"))
         if hasattr(model, "load_replay_buffer") and (out_dir / "replay_buffer.pkl").exists():

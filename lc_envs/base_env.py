@@ -289,7 +289,7 @@ class LimitCycleEnv(MujocoEnv):
         self.data.ctrl[:] = u
         m, d = self.model, self.data
         t_expected = d.time + self.dt
-        if self.pushes._next < len(self.pushes.pushes) and self.pushes.pushes[self.pushes._next].time < d.time + self.dt:
+        if self.pushes.due_before(t_expected):
             for _ in range(self.frame_skip):
                 self.pushes.apply_due(m, d)
                 mujoco.mj_step(m, d)

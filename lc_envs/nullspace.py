@@ -187,13 +187,21 @@ class NullspaceTerms:
             self._z_constant, _ = nullspace_base(jac)
             self._z_dot_zero = np.zeros(model.nq)
 
-    def velocities(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-        """(M, x, ẋ, v) only: what the task's energy and the environment's ``info`` need."""
+    def _mass_and_base(self, q: np.ndarray):
         m = self.model.mass_matrix(q)
         x, jac = self.constraint.value_jacobian(self.model, q)
         z = self._z_constant if self._z_constant is not None else nullspace_base(jac)[0]
-        mz = m @ z
+        return m, x, jac, z, m @ z
+
+    def velocities(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+        """(M, x, ẋ, v) only: what the task's energy and the environment's ``info`` need."""
+        m, x, jac, z, mz = self._mass_and_base(q)
         return m, x, jac @ qd, float(mz @ qd) / float(z @ mz)
+
+    def projector(self, q: np.ndarray) -> np.ndarray:
+        """N(q) = Λn⁻¹ Z M, the dynamically consistent nullspace projector (n,)."""
+        _, _, _, z, mz = self._mass_and_base(q)
+        return mz / float(z @ mz)
 
     def evaluate(self, q: np.ndarray, qd: np.ndarray, gamma: bool = True) -> NullspaceDecomposition:
         """Decompose at (q, q̇); with ``gamma`` also C and the Γ blocks (some on first access)."""

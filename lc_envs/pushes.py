@@ -76,6 +76,10 @@ class PushSchedule:
     def reset(self) -> None:
         self._next = 0
 
+    def due_before(self, t: float) -> bool:
+        """True if a push not yet applied falls before time t [s]."""
+        return self._next < len(self.pushes) and self.pushes[self._next].time < t
+
     def apply_due(self, model: mujoco.MjModel, data: mujoco.MjData) -> bool:
         """Apply every push whose time has come; True if any was applied."""
         applied = False

@@ -88,8 +88,7 @@ class ResidualAction(gym.Wrapper):
         """scale · r(a) [N m] for the plant state in ``obs``."""
         if self.mode == "torque":
             return self.scale * action
-        q = obs[self._plant.obs_slices["q"]]
-        n_row = self._plant.task.nullspace.evaluate(q, np.zeros_like(q), gamma=False).N
+        n_row = self._plant.task.nullspace.projector(obs[self._plant.obs_slices["q"]])
         return (self.scale * float(action[0])) * n_row
 
     def step(self, action):
