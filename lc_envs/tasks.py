@@ -23,7 +23,7 @@ import numpy as np
 from lc_envs.constrained_minimum import ConstrainedMinimizer
 from lc_envs.constraints import Constraint
 from lc_envs.dynamics import RigidBodyModel
-from lc_envs.nullspace import NullspaceDecomposition, NullspaceTerms
+from lc_envs.nullspace import NullspaceTerms
 from lc_envs.schedule import EnergySchedule
 
 __all__ = ["LimitCycleTask", "TaskTerms"]
@@ -83,10 +83,6 @@ class LimitCycleTask:
     def potential_energy(self, q: np.ndarray) -> float:
         """U(q) − U(q̄) [J]."""
         return self.potential.value(q) - self.U_min
-
-    def energy(self, dec: NullspaceDecomposition) -> float:
-        """H = ½ q̇ᵀ M q̇ + U(q) − U(q̄) [J] at the decomposed state."""
-        return 0.5 * float(dec.qd @ dec.M @ dec.qd) + self.potential_energy(dec.q)
 
     def terms(self, q: np.ndarray, qd: np.ndarray, t: float) -> TaskTerms:
         """H, H_d(t), x, ẋ and v at (q, q̇) and time t [s]."""
