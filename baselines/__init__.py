@@ -1,4 +1,5 @@
-"""Analytic limit-cycle controllers of Papers E and F as policies, and residual RL training.
+"""Analytic limit-cycle controllers of Papers E and F as policies, trained SB3 policies, and
+the residual-action wrappers that put a learned policy on top of a controller.
 
 >>> import gymnasium as gym, lc_envs
 >>> from baselines import make_controller
@@ -8,7 +9,8 @@
 >>> obs, *_ = env.step(ctrl.act(obs))
 """
 
+from baselines.gains import DEFAULT_GAINS, Gains
 from baselines.policy import AnalyticController
 from baselines.registry import CONTROLLERS, controller_names, make_controller
 
-__all__ = ["CONTROLLERS", "AnalyticController", "controller_names", "make_controller"]
+__all__ = ["CONTROLLERS", "DEFAULT_GAINS", "AnalyticController", "Gains", "controller_names", "make_controller"]

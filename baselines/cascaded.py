@@ -44,15 +44,13 @@ torque limit: at K_τ = 1e8 the first milliseconds need motor torques of order 1
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 import scipy.linalg
 
 from baselines.derivatives import link_acceleration_and_jerk, taylor_derivatives
+from baselines.gains import CascadedGains, RigidGains
 from baselines.policy import AnalyticController
 from baselines.rigid import RigidLimitCycleController
-from lc_envs.validation import as_scalar, as_vector
 
 __all__ = ["CascadedController", "FEEDFORWARD_VARIANTS", "exact_torque_loop"]
 
@@ -81,84 +79,69 @@ def exact_torque_loop(a: float, dt: float, k_tau: float, d_tau: float
 
 
 class CascadedController(AnalyticController):
-    """Rigid limit-cycle design + exactly discretized spring-torque loop.
-
-    Gains: K_x, D_x, K_H of the rigid design (K_H in s/rad²); K_tau [1/s²] and D_tau [1/s]
-    of the torque loop (> 0, one value or one per joint).
-
-    Args:
-        feedforward: ``"none"``, ``"first"`` or ``"full"`` (see the module docstring).
-        fd_step: step h [s] of the Taylor-curve differences for τ̇_des, τ̈_des.
-    """
+    """Paper E Sec. V: the rigid limit-cycle design tracked through the springs by a torque loop."""
 
     name = "cascaded"
+    gains_class = CascadedGains
 
-    def __init__(self, env, *, K_x, D_x, K_H: float, K_tau, D_tau, feedforward: str = "none",
-                 fd_step: float = 1e-4, model_mass_scale: float | list[float] = 1.0):
-        super().__init__(env, model_mass_scale)
-        base = env.unwrapped
-        if feedforward not in FEEDFORWARD_VARIANTS:
-            raise ValueError(f"feedforward must be one of {FEEDFORWARD_VARIANTS}, got {feedforward!r}")
-        self.feedforward = feedforward
-        n = self.model.nq
-        self.K_tau = as_vector(K_tau, n, "K_tau", low=0.0, low_inclusive=False)
-        self.D_tau = as_vector(D_tau, n, "D_tau", low=0.0, low_inclusive=False)
-        self.fd_step = as_scalar(fd_step, "fd_step", low=0.0, low_inclusive=False)
-        self.K = base.stiffness.copy()
-        self.B = base.motor_inertia.copy()
-        self.rigid = RigidLimitCycleController(env, K_H=K_H, K_x=K_x, D_x=D_x, model_mass_scale=model_mass_scale)
+    def __init__(self, env, gains: CascadedGains | None = None, **overrides):
+        super().__init__(env, gains, **overrides)
+        plant = env.unwrapped
+        g = self.gains
+        self.K = plant.stiffness.copy()
+        self.B = plant.motor_inertia.copy()
+        self.rigid = RigidLimitCycleController(
+            env, RigidGains(K_H=g.K_H, K_x=g.K_x, D_x=g.D_x, model_mass_scale=g.model_mass_scale))
         self.model = self.rigid.model
         loops = [exact_torque_loop(k / b, self.dt, kt, dt_) for k, b, kt, dt_ in
-                 zip(self.K, self.B, self.K_tau, self.D_tau)]
+                 zip(self.K, self.B, g.K_tau, g.D_tau)]
         self._A = np.array([lp[0] for lp in loops])  # (n, 2, 2)
         self._b = np.array([lp[1] for lp in loops])  # (n, 2)
         self._L = np.array([lp[2] for lp in loops])  # (n, 2)
         self._Gamma = np.array([lp[3] for lp in loops])  # (n, 2)
         self._bb = np.einsum("ij,ij->i", self._b, self._b)
         self._h_d = 0.0
-        self._last: dict[str, Any] = {}
 
     def reset(self, obs: np.ndarray) -> None:
         self._last = {}
 
-    def _desired(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        return self.rigid.desired_torque(q, qd, self._h_d)
+    def _desired(self, q: np.ndarray, qdot: np.ndarray) -> np.ndarray:
+        return self.rigid.desired_torque(q, qdot, self._h_d)
 
-    def _desired_and_derivatives(self, q, qd, qdd, qddd) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    def _desired_and_derivatives(self, q, qdot, qddot, qdddot) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
         """τ_des, τ̇_des, τ̈_des and the rigid design's H at the current state."""
         energies = []
 
-        def f(q_, qd_):
-            tau = self._desired(q_, qd_)
+        def f(q_, qdot_):
+            tau = self._desired(q_, qdot_)
             energies.append(self.rigid.diagnostics()["H"])
             return tau
 
-        tau, tau_dot, tau_ddot = taylor_derivatives(f, (q, qd), (qd, qdd), (qdd, qddd), self.fd_step)
+        tau, tau_dot, tau_ddot = taylor_derivatives(f, (q, qdot), (qdot, qddot), (qddot, qdddot),
+                                                    self.gains.fd_step)
         return tau, tau_dot, tau_ddot, energies[0]  # the first evaluation is at the current state
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         p = self.split(obs)
-        q, qd, theta, theta_dot = p["q"], p["qdot"], p["theta"], p["theta_dot"]
-        self._h_d = float(p["H_d"][0])
+        q, qdot, theta, theta_dot = p["q"], p["qdot"], p["theta"], p["theta_dot"]
+        self._h_d = self.desired_energy(obs)
         dt = self.dt
-        qdd, qddd = link_acceleration_and_jerk(self.model, self.K, q, qd, theta, theta_dot)
-        tau_des, tau_des_dot, tau_des_ddot, h = self._desired_and_derivatives(q, qd, qdd, qddd)
+        qddot, qdddot = link_acceleration_and_jerk(self.model, self.K, q, qdot, theta, theta_dot)
+        tau_des, tau_des_dot, tau_des_ddot, h = self._desired_and_derivatives(q, qdot, qddot, qdddot)
         # forcing of the continuous variant's error dynamics ë + D_τ ė + K_τ e = d
-        if self.feedforward == "full":
+        if self.gains.feedforward == "full":
             d = np.zeros_like(q)
         else:
-            d = -(tau_des_ddot + self.K * qdd)
-            if self.feedforward == "none":
-                d = d - self.D_tau * tau_des_dot
+            d = -(tau_des_ddot + self.K * qddot)
+            if self.gains.feedforward == "none":
+                d = d - self.gains.D_tau * tau_des_dot
         ref = np.column_stack([tau_des, tau_des_dot])
         ref_next = np.column_stack([tau_des + dt * tau_des_dot + 0.5 * dt * dt * tau_des_ddot,
                                     tau_des_dot + dt * tau_des_ddot])
-        error = np.column_stack([self.K * (theta - q), self.K * (theta_dot - qd)]) - ref
+        error = np.column_stack([self.K * (theta - q), self.K * (theta_dot - qdot)]) - ref
         wanted = self._Gamma * d[:, None] + ref_next - np.einsum("nij,nj->ni", self._A, ref)
-        tau_m = self.B * qdd + np.einsum("ni,ni->n", self._b, wanted) / self._bb \
+        tau_m = self.B * qddot + np.einsum("ni,ni->n", self._b, wanted) / self._bb \
             - np.einsum("ni,ni->n", self._L, error)
         self._last = {"H": h, "tau_des": tau_des, "tau_error": error[:, 0]}
         return tau_m
 
-    def diagnostics(self) -> dict[str, Any]:
-        return dict(self._last)

@@ -28,83 +28,63 @@ its acceleration held, η ← η + Δt η̇ + ½Δt² η̈, η̇ ← η̇ + Δt 
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
 from baselines.derivatives import link_acceleration_and_jerk, taylor_derivatives
+from baselines.gains import ElasticGains
 from baselines.policy import AnalyticController
 from lc_envs.constrained_minimum import ConstrainedMinimizer
-from lc_envs.nullspace import NullspaceTerms
 from lc_envs.potentials import ElasticPotential
-from lc_envs.validation import as_matrix_spd, as_scalar, as_vector
+from lc_envs.tasks import energy
 
 __all__ = ["ElasticLimitCycleController"]
 
 
 class ElasticLimitCycleController(AnalyticController):
-    """Paper E's dynamic state feedback.
-
-    Gains (diagonals or SPD matrices): K_x, D_x ((n−1)), K_τ [1/s²], D_τ [1/s],
-    K_η [N m/rad], D_η [N m s/rad] (n); K_H [1/J] ≥ 0; α ≥ 0.
-
-    Args:
-        eta_d: the set point η_d [rad] (default: the environment's, η_d = q* + K⁻¹ g(q*)).
-        fd_step: step h [s] of the Taylor-curve differences for τ̇_d, τ̈_d.
-    """
+    """Paper E's dynamic state feedback: virtual motor η, input function τ_d, torque loop."""
 
     name = "elastic-lc"
+    gains_class = ElasticGains
     state_attributes = ("eta", "eta_dot", "q_bar", "_q_bar_prev")
 
-    def __init__(self, env, *, K_x, D_x, K_tau, D_tau, K_eta, D_eta, K_H: float, alpha: float = 0.0,
-                 eta_d=None, fd_step: float = 1e-4, model_mass_scale: float | list[float] = 1.0):
-        super().__init__(env, model_mass_scale)
-        base = env.unwrapped
-        task = base.task
-        n, m = self.model.nq, task.constraint.dim
-        self.K_x = as_matrix_spd(K_x, m, "K_x")
-        self.D_x = as_matrix_spd(D_x, m, "D_x")
-        self.K_tau = as_matrix_spd(K_tau, n, "K_tau")
-        self.D_tau = as_matrix_spd(D_tau, n, "D_tau")
-        self.K_eta = as_matrix_spd(K_eta, n, "K_eta")
-        self.D_eta = as_matrix_spd(D_eta, n, "D_eta")
-        self.K_H = as_scalar(K_H, "K_H", low=0.0)
-        self.alpha = as_scalar(alpha, "alpha", low=0.0)
-        self.fd_step = as_scalar(fd_step, "fd_step", low=0.0, low_inclusive=False)
-        self.eta_d = as_vector(base.eta_d if eta_d is None else eta_d, n, "eta_d")
-        self.K = base.stiffness.copy()  # springs and motors are the plant's (no mismatch there)
-        self.B = base.motor_inertia.copy()
-        self.nullspace = NullspaceTerms(self.model, task.constraint)
+    def __init__(self, env, gains: ElasticGains | None = None, **overrides):
+        super().__init__(env, gains, **overrides)
+        plant = env.unwrapped
+        g = self.gains
+        self.eta_d = plant.eta_d.copy() if g.eta_d is None else g.eta_d.copy()
+        self.K = plant.stiffness.copy()  # springs and motors are the plant's (no mismatch there)
+        self.B = plant.motor_inertia.copy()
         self.potential = ElasticPotential(self.model, self.K, self.eta_d)
-        self.minimizer = ConstrainedMinimizer(self.model, task.constraint)
-        self.q_bar_d = self.minimizer.solve(self.potential, task.q_min)  # q̄_x(η_d) on this model
+        self.minimizer = ConstrainedMinimizer(self.model, self.task.constraint)
+        self.q_bar_d = self.minimizer.solve(self.potential, self.task.q_bar)  # q̄_x(η_d) on this model
         self.eta = self.eta_d.copy()
-        self.eta_dot = np.zeros(n)
+        self.eta_dot = np.zeros(len(self.eta_d))
         self.q_bar = self.q_bar_d.copy()
         self._q_bar_prev = self.q_bar
-        self._last: dict[str, Any] = {}
 
     # --- pieces of the control law ----------------------------------------------------------
 
-    def input_function(self, q: np.ndarray, qd: np.ndarray, eta: np.ndarray) -> np.ndarray:
+    def input_function(self, q: np.ndarray, qdot: np.ndarray, eta: np.ndarray) -> np.ndarray:
         """τ_d(q, q̇, η) of E(13) [N m]."""
-        dec = self.nullspace.evaluate(q, qd)
+        g = self.gains
+        dec = self.task.nullspace.evaluate(q, qdot)
         xd, v = dec.xdot, dec.v
-        top = dec.J_pinv.T @ (self.model.gravity(q) - self.K * (eta - q)) - self.K_x @ dec.x - self.D_x @ xd \
-            + dec.Gamma_xn * v - self.alpha * v * v * xd
-        bottom = -float(dec.Gamma_xn @ xd) + self.alpha * v * float(xd @ xd)
+        top = dec.J_pinv.T @ (self.model.gravity(q) - self.K * (eta - q)) - g.K_x @ dec.x - g.D_x @ xd \
+            + dec.Gamma_xn * v - g.alpha * v * v * xd
+        bottom = -float(dec.Gamma_xn @ xd) + g.alpha * v * float(xd @ xd)
         return dec.J.T @ top + dec.N * bottom
 
-    def alpha_torque(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+    def alpha_torque(self, q: np.ndarray, qdot: np.ndarray) -> np.ndarray:
         """The α terms of τ_d alone, J_Nᵀ [[0, −α ẋ v], [α v ẋᵀ, 0]] [ẋ; v]; their power is zero."""
-        dec = self.nullspace.evaluate(q, qd, gamma=False)
+        alpha = self.gains.alpha
+        dec = self.task.nullspace.evaluate(q, qdot, gamma=False)
         xd, v = dec.xdot, dec.v
-        return dec.J.T @ (-self.alpha * v * v * xd) + dec.N * (self.alpha * v * float(xd @ xd))
+        return dec.J.T @ (-alpha * v * v * xd) + dec.N * (alpha * v * float(xd @ xd))
 
-    def energy(self, q: np.ndarray, qd: np.ndarray, eta: np.ndarray, q_bar: np.ndarray) -> float:
+    def energy(self, q: np.ndarray, qdot: np.ndarray, eta: np.ndarray, q_bar: np.ndarray) -> float:
         """H of E(14) [J] for the controller state η with q̄ = q̄_x(η)."""
         self.potential.eta = eta
-        return 0.5 * float(qd @ self.model.mass_matrix(q) @ qd) + self.potential.value(q) - self.potential.value(q_bar)
+        return energy(self.model.mass_matrix(q), qdot, self.potential.value(q), self.potential.value(q_bar))
 
     def solve_q_bar(self, eta: np.ndarray) -> np.ndarray:
         """q̄_x(η), warm-started from the last two solutions (linear extrapolation)."""
@@ -120,8 +100,9 @@ class ElasticLimitCycleController(AnalyticController):
 
     def eta_acceleration(self, h_tilde: float, q: np.ndarray, q_bar: np.ndarray) -> np.ndarray:
         """η̈ from (12a)."""
-        return (-self.K_H * h_tilde * self.K * (q_bar - q) - self.D_eta @ self.eta_dot
-                - self.K_eta @ (self.eta - self.eta_d)) / self.B
+        g = self.gains
+        return (-g.K_H * h_tilde * self.K * (q_bar - q) - g.D_eta @ self.eta_dot
+                - g.K_eta @ (self.eta - self.eta_d)) / self.B
 
     # --- policy -----------------------------------------------------------------------------
 
@@ -133,18 +114,20 @@ class ElasticLimitCycleController(AnalyticController):
         self._last = {}
 
     def act(self, obs: np.ndarray) -> np.ndarray:
+        g = self.gains
         p = self.split(obs)
-        q, qd, theta, theta_dot, h_d = p["q"], p["qdot"], p["theta"], p["theta_dot"], float(p["H_d"][0])
+        q, qdot, theta, theta_dot, h_d = p["q"], p["qdot"], p["theta"], p["theta_dot"], self.desired_energy(obs)
         self.q_bar = q_bar = self.solve_q_bar(self.eta)
-        h = self.energy(q, qd, self.eta, q_bar)
+        h = self.energy(q, qdot, self.eta, q_bar)
         eta_ddot = self.eta_acceleration(h - h_d, q, q_bar)
-        qdd, qddd = link_acceleration_and_jerk(self.model, self.K, q, qd, theta, theta_dot)
+        qddot, qdddot = link_acceleration_and_jerk(self.model, self.K, q, qdot, theta, theta_dot)
         tau_d, tau_d_dot, tau_d_ddot = taylor_derivatives(
-            self.input_function, (q, qd, self.eta), (qd, qdd, self.eta_dot), (qdd, qddd, eta_ddot), self.fd_step)
+            self.input_function, (q, qdot, self.eta), (qdot, qddot, self.eta_dot), (qddot, qdddot, eta_ddot),
+            g.fd_step)
         tau_tilde = self.K * (theta - self.eta) - tau_d
         tau_tilde_dot = self.K * (theta_dot - self.eta_dot) - tau_d_dot
         tau_m = self.K * (theta - q) + self.B * eta_ddot \
-            + self.B / self.K * (tau_d_ddot - self.D_tau @ tau_tilde_dot - self.K_tau @ tau_tilde)
+            + self.B / self.K * (tau_d_ddot - g.D_tau * tau_tilde_dot - g.K_tau * tau_tilde)
         self._last = {"H": h, "eta": self.eta.copy(), "eta_dot": self.eta_dot.copy(), "q_bar": q_bar,
                       "tau_d": tau_d, "tau_d_dot": tau_d_dot, "tau_d_ddot": tau_d_ddot, "tau_tilde": tau_tilde,
                       "tau_tilde_dot": tau_tilde_dot}
@@ -153,6 +136,3 @@ class ElasticLimitCycleController(AnalyticController):
         self.eta = self.eta + dt * self.eta_dot + 0.5 * dt * dt * eta_ddot
         self.eta_dot = self.eta_dot + dt * eta_ddot
         return tau_m
-
-    def diagnostics(self) -> dict[str, Any]:
-        return dict(self._last)

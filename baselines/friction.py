@@ -28,90 +28,66 @@ to "negative friction" by a large transient (a push that lifts H far above H_d).
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
+from baselines.gains import FrictionGains
 from baselines.policy import AnalyticController
 from baselines.task_space import task_space_torque
-from lc_envs.nullspace import NullspaceTerms
-from lc_envs.validation import as_scalar, as_vector
 
 __all__ = ["FrictionCompensatedController"]
 
 
 class FrictionCompensatedController(AnalyticController):
-    """Paper F's controller.
-
-    Gains: K_H [s/rad²] ≥ 0, κ [1/s] > 0, Q_s [1/s] > 0 (scalar or n−1), D_s [1/s] > 0 and
-    K_s [N m s/rad] > 0 (n−1 diagonals), P (2n diagonal, > 0; viscous entries first).
-
-    Args:
-        pi_hat0: initial friction estimate π̂(0) (2n), default 0 (nothing known).
-        projection: project π̂ onto π ≤ 0 after each update (see the module docstring).
-    """
+    """Paper F's controller: dynamic sliding PID on x, adaptive friction compensation in the nullspace."""
 
     name = "friction-lc"
+    gains_class = FrictionGains
     state_attributes = ("s_d", "sigma", "pi_hat")
 
-    def __init__(self, env, *, K_H: float, kappa: float, Q_s, D_s, K_s, P, pi_hat0=0.0,
-                 projection: bool = False, model_mass_scale: float | list[float] = 1.0):
-        super().__init__(env, model_mass_scale)
-        task = env.unwrapped.task
-        n, m = self.model.nq, task.constraint.dim
-        self.K_H = as_scalar(K_H, "K_H", low=0.0)
-        self.kappa = as_scalar(kappa, "kappa", low=0.0, low_inclusive=False)
-        self.Q_s = as_vector(Q_s, m, "Q_s", low=0.0, low_inclusive=False)
-        self.D_s = as_vector(D_s, m, "D_s", low=0.0, low_inclusive=False)
-        self.K_s = as_vector(K_s, m, "K_s", low=0.0, low_inclusive=False)
-        self.P = as_vector(P, 2 * n, "P", low=0.0, low_inclusive=False)
-        self.pi_hat0 = as_vector(pi_hat0, 2 * n, "pi_hat0")
-        self.projection = bool(projection)
-        self.nullspace = NullspaceTerms(self.model, task.constraint)
-        self.potential, self.q_min, self.U_min = task.on_model(self.model)
-        self._decay = np.exp(-self.kappa * self.dt)
+    def __init__(self, env, gains: FrictionGains | None = None, **overrides):
+        super().__init__(env, gains, **overrides)
+        m = self.task.constraint.dim
+        self._decay = np.exp(-self.gains.kappa * self.dt)
         self.s_d = np.zeros(m)
         self.sigma = np.zeros(m)
-        self.pi_hat = self.pi_hat0.copy()
-        self._last: dict[str, Any] = {}
+        self.pi_hat = self.gains.pi_hat0.copy()
 
     def reset(self, obs: np.ndarray) -> None:
         parts = self.split(obs)
-        x, jac = self.nullspace.constraint.value_jacobian(self.model, parts["q"])
-        self.s_d = jac @ parts["qdot"] + self.D_s * x  # s_d(t0) = s(t0): s̃(t0) = 0
+        x, jac = self.task.constraint.value_jacobian(self.model, parts["q"])
+        self.s_d = jac @ parts["qdot"] + self.gains.D_s * x  # s_d(t0) = s(t0): s̃(t0) = 0
         self.sigma = np.zeros_like(self.s_d)
-        self.pi_hat = self.pi_hat0.copy()
+        self.pi_hat = self.gains.pi_hat0.copy()
         self._last = {}
 
     def act(self, obs: np.ndarray) -> np.ndarray:
+        g = self.gains
         parts = self.split(obs)
-        q, qd, h_d = parts["q"], parts["qdot"], float(parts["H_d"][0])
-        dec = self.nullspace.evaluate(q, qd)
+        q, qdot, h_d = parts["q"], parts["qdot"], self.desired_energy(obs)
+        dec = self.task.nullspace.evaluate(q, qdot)
 
         # constraint space: dynamic sliding PID
-        s = dec.xdot + self.D_s * dec.x
+        s = dec.xdot + g.D_s * dec.x
         s_tilde = s - self.s_d
         sgn = np.sign(s_tilde)
-        s_r = self.Q_s * self.sigma + s_tilde
+        s_r = g.Q_s * self.sigma + s_tilde
         xdot_r = dec.xdot - s_r
-        xddot_r = -self.D_s * dec.xdot - self.kappa * self.s_d - self.Q_s * sgn
-        f_x = dec.Lambda_x @ xddot_r + dec.Gamma_x @ xdot_r - self.K_s * s_r
+        xddot_r = -g.D_s * dec.xdot - g.kappa * self.s_d - g.Q_s * sgn
+        f_x = dec.Lambda_x @ xddot_r + dec.Gamma_x @ xdot_r - g.K_s * s_r
 
         # nullspace: energy regulation with adaptive friction compensation
-        h_tilde = 0.5 * float(qd @ dec.M @ qd) + self.potential.value(q) - self.U_min - h_d
-        zy = np.concatenate([dec.Z * qd, dec.Z * np.sign(qd)])  # (Z Y)ᵀ = Yᵀ Zᵀ
-        f_n = -self.K_H * h_tilde * dec.v - float(dec.Z @ self.potential.gradient(q)) - float(zy @ self.pi_hat)
+        h = self.task.energy(q, qdot, dec.M)
+        h_tilde = h - h_d
+        zy = np.concatenate([dec.Z * qdot, dec.Z * np.sign(qdot)])  # (Z Y)ᵀ = Yᵀ Zᵀ
+        f_n = -g.K_H * h_tilde * dec.v - float(dec.Z @ self.task.potential.gradient(q)) - float(zy @ self.pi_hat)
         tau = task_space_torque(dec, self.model.gravity(q), f_x, f_n)
 
-        self._last = {"H": h_tilde + h_d, "v": dec.v, "s_tilde": s_tilde, "sigma": self.sigma.copy(),
+        self._last = {"H": h, "v": dec.v, "s_tilde": s_tilde, "sigma": self.sigma.copy(),
                       "pi_hat": self.pi_hat.copy()}
         # advance the internal state over one control period
         self.s_d = self._decay * self.s_d
         self.sigma = self.sigma + self.dt * sgn
-        self.pi_hat = self.pi_hat + self.dt * self.P * zy * (h_tilde * dec.v)
-        if self.projection:
+        self.pi_hat = self.pi_hat + self.dt * g.P * zy * (h_tilde * dec.v)
+        if g.projection:
             np.minimum(self.pi_hat, 0.0, out=self.pi_hat)
         return tau
-
-    def diagnostics(self) -> dict[str, Any]:
-        return dict(self._last)

@@ -1,4 +1,13 @@
-"""Default gains of the analytic controllers, per environment, and how they map to the papers.
+"""Gains and options of the analytic controllers: frozen, validated dataclasses, and their
+defaults per environment.
+
+Each controller takes one :class:`Gains` subclass. Values are checked when the instance is
+made (an error names the gain and its accepted range) and again against the task's
+dimensions when a controller is built (:meth:`Gains.shaped`: a scalar becomes a diagonal,
+``n`` is the number of joints, ``m = n − 1`` the number of constraint coordinates).
+``DEFAULT_GAINS`` holds one instance per (environment, controller); keyword overrides
+make a new instance (:meth:`Gains.replace`), unknown names raise ``TypeError`` listing the
+accepted ones.
 
 FrictionArm-v0, Paper F Table I ("gains used for one arm"): the table lists six entries per
 arm for D_s and K_s, one per joint; our constraint F(27) has five coordinates, x_i for
@@ -21,31 +30,251 @@ torque-loop gains of Fig. 9 (K_τ = 1e4 1/s², D_τ = 160 1/s; the high-gain cas
 The paper gives no K_H for it; K_H = 5 s/rad² makes the ideal (perfectly tracked) cascade
 reach H_d about as fast as ``elastic-lc`` from the paper start (within 1 % after 2 s).
 Feedforward ``none`` (a PD on the torque error, no derivatives of τ_des) is the variant that
-the paper's argument about Fig. 9 implies (README, Paper E).
+the paper's argument about Fig. 9 implies (docs/paper-e.md).
 """
 
 from __future__ import annotations
 
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
 import numpy as np
 
-__all__ = ["DEFAULT_GAINS"]
+from lc_envs.registration import ELASTIC_ARM, FRICTION_ARM
+from lc_envs.validation import as_matrix_spd, as_scalar, as_vector, check_keys
 
-_FRICTION_D_S = np.array([60.0, 50.0, 66.0, 51.0, 51.0])
-_FRICTION_K_S = np.array([2.5, 2.0, 1.5, 1.0, 1.0])
+__all__ = ["DEFAULT_GAINS", "CascadedGains", "ElasticGains", "FrictionGains", "Gains", "RigidGains"]
 
-DEFAULT_GAINS: dict[tuple[str, str], dict[str, object]] = {
-    ("lc_envs/ElasticArm-v0", "elastic-lc"): {
-        "K_x": [400.0, 400.0], "D_x": [36.0, 36.0], "K_tau": 1600.0, "D_tau": 64.0, "K_eta": 100.0, "D_eta": 16.0,
-        "K_H": 0.3, "alpha": 0.0,
-    },
-    ("lc_envs/ElasticArm-v0", "cascaded"): {
-        "K_x": [400.0, 400.0], "D_x": [36.0, 36.0], "K_H": 5.0, "K_tau": 1e4, "D_tau": 160.0, "feedforward": "none",
-    },
-    ("lc_envs/FrictionArm-v0", "friction-lc"): {
-        "K_H": 5.0, "kappa": 30.0, "Q_s": 0.07, "D_s": _FRICTION_D_S, "K_s": _FRICTION_K_S,
-        "P": np.r_[np.full(6, 10.0), np.full(6, 1.0)],
-    },
-    ("lc_envs/FrictionArm-v0", "rigid-lc"): {
-        "K_H": 5.0, "K_x": _FRICTION_K_S * _FRICTION_D_S, "D_x": _FRICTION_K_S,
-    },
+
+# --- what a gain may be ----------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class _Scalar:
+    low: float | None = 0.0
+    strict: bool = False
+
+    def check(self, value: Any, name: str) -> float:
+        return as_scalar(value, name, low=self.low, low_inclusive=not self.strict)
+
+    def shape(self, value: float, dims: dict[str, int], name: str) -> float:
+        return value
+
+
+@dataclass(frozen=True)
+class _Array:
+    """A per-coordinate gain: ``diagonal`` (positive vector), ``spd`` (positive scalar, positive
+    diagonal or symmetric positive definite matrix) or ``vector`` (any finite values)."""
+
+    kind: str
+    dim: str  # "n", "m" or "2n"
+    optional: bool = False
+
+    def check(self, value: Any, name: str) -> np.ndarray | None:
+        if value is None and self.optional:
+            return None
+        try:
+            arr = np.array(value, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"{name} must be a number, a sequence of numbers or a matrix, got {value!r}") from None
+        if arr.ndim > (2 if self.kind == "spd" else 1) or not np.all(np.isfinite(arr)):
+            raise ValueError(f"{name} must be finite and " + ("a number, a vector or a square matrix"
+                                                              if self.kind == "spd" else "a number or a vector"))
+        if self.kind != "vector" and arr.ndim <= 1 and np.any(arr <= 0.0):
+            raise ValueError(f"{name} must be > 0, got {arr.tolist()}")
+        arr.setflags(write=False)
+        return arr
+
+    def shape(self, value: np.ndarray | None, dims: dict[str, int], name: str) -> np.ndarray | None:
+        if value is None:
+            return None
+        size = dims[self.dim]
+        out = as_matrix_spd(value, size, name) if self.kind == "spd" else as_vector(value, size, name)
+        out.setflags(write=False)
+        return out
+
+
+@dataclass(frozen=True)
+class _Choice:
+    choices: tuple[str, ...]
+
+    def check(self, value: Any, name: str) -> str:
+        if value not in self.choices:
+            raise ValueError(f"{name} must be one of {', '.join(map(repr, self.choices))}, got {value!r}")
+        return value
+
+    def shape(self, value: str, dims: dict[str, int], name: str) -> str:
+        return value
+
+
+@dataclass(frozen=True)
+class _Flag:
+    def check(self, value: Any, name: str) -> bool:
+        if not isinstance(value, (bool, np.bool_)):
+            raise ValueError(f"{name} must be true or false, got {value!r}")
+        return bool(value)
+
+    def shape(self, value: bool, dims: dict[str, int], name: str) -> bool:
+        return value
+
+
+def _gain(spec, default: Any = dataclasses.MISSING, unit: str = "", doc: str = ""):
+    return field(default=default, metadata={"spec": spec, "unit": unit, "doc": doc})
+
+
+def scalar(default=dataclasses.MISSING, *, unit: str = "", strict: bool = False, low: float | None = 0.0, doc=""):
+    """A scalar gain ≥ low (> low with ``strict``)."""
+    return _gain(_Scalar(low, strict), default, unit, doc)
+
+
+def diagonal(dim: str, default=dataclasses.MISSING, *, unit: str = "", doc: str = ""):
+    """Positive per-coordinate gains: one number (all equal) or one per coordinate."""
+    return _gain(_Array("diagonal", dim), default, unit, doc)
+
+
+def spd(dim: str, default=dataclasses.MISSING, *, unit: str = "", doc: str = ""):
+    """A symmetric positive definite matrix gain: a number, a diagonal or the matrix."""
+    return _gain(_Array("spd", dim), default, unit, doc)
+
+
+def vector(dim: str, default=None, *, unit: str = "", doc: str = ""):
+    """Finite per-coordinate values (initial states, set points); None: the controller's default."""
+    return _gain(_Array("vector", dim, optional=default is None), default, unit, doc)
+
+
+def choice(*choices: str, default: str, doc: str = ""):
+    return _gain(_Choice(choices), default, "", doc)
+
+
+def flag(default: bool = False, doc: str = ""):
+    return _gain(_Flag(), default, "", doc)
+
+
+# --- the base class -------------------------------------------------------------------------
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class Gains:
+    """Gains and options of one controller; see the subclasses.
+
+    Attributes:
+        model_mass_scale: factor on the link masses and inertias of the controller's model
+            (one or per link, > 0); 1 is the plant's nominal model.
+    """
+
+    #: registry name of the controller these gains are for (for error messages)
+    controller: ClassVar[str] = ""
+
+    model_mass_scale: Any = _gain(_Array("diagonal", "n"), 1.0, "–")
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            object.__setattr__(self, f.name, f.metadata["spec"].check(getattr(self, f.name), f.name))
+
+    @classmethod
+    def names(cls) -> list[str]:
+        """The accepted keyword names."""
+        return [f.name for f in dataclasses.fields(cls)]
+
+    def replace(self, **overrides: Any) -> Gains:
+        """A copy with some values replaced; unknown names raise ``TypeError``."""
+        check_keys(overrides, self.names(), f"option(s) for controller {self.controller!r}")
+        return dataclasses.replace(self, **overrides)
+
+    def shaped(self, n: int) -> Gains:
+        """A copy with every per-coordinate gain checked against n joints and n − 1
+        constraint coordinates (scalars broadcast, diagonals as vectors or matrices)."""
+        dims = {"n": n, "m": n - 1, "2n": 2 * n}
+        values = {f.name: f.metadata["spec"].shape(getattr(self, f.name), dims, f.name)
+                  for f in dataclasses.fields(self)}
+        return dataclasses.replace(self, **values)
+
+    def as_dict(self) -> dict[str, Any]:
+        """Every value, JSON-ready (arrays as lists)."""
+        return {f.name: _plain(getattr(self, f.name)) for f in dataclasses.fields(self)}
+
+    @property
+    def nominal_model(self) -> bool:
+        """True if the controller uses the plant's own model (every mass scale is 1)."""
+        return bool(np.all(np.asarray(self.model_mass_scale) == 1.0))
+
+
+def _plain(value: Any) -> Any:
+    return value.tolist() if isinstance(value, np.ndarray) else value
+
+
+# --- the controllers' gains -----------------------------------------------------------------
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class RigidGains(Gains):
+    """``rigid-lc`` (Paper F ref. [5]): energy gain and the PD on the constraint coordinates."""
+
+    controller: ClassVar[str] = "rigid-lc"
+
+    K_H: float = scalar(unit="s/rad²", doc="energy regulation gain")
+    K_x: Any = spd("m", unit="N m/rad (FrictionArm), N/m and N m/rad (ElasticArm)", doc="stiffness on x")
+    D_x: Any = spd("m", unit="N m s/rad", doc="damping on ẋ")
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class FrictionGains(Gains):
+    """``friction-lc`` (Paper F (15)-(20)): sliding PID, energy gain, adaptation."""
+
+    controller: ClassVar[str] = "friction-lc"
+
+    K_H: float = scalar(unit="s/rad²", doc="energy regulation gain")
+    kappa: float = scalar(unit="1/s", strict=True, doc="decay rate of s_d, F(9)")
+    Q_s: Any = diagonal("m", unit="1/s", doc="gain of the sign term, F(16)")
+    D_s: Any = diagonal("m", unit="1/s", doc="sliding surface s = ẋ + D_s x")
+    K_s: Any = diagonal("m", unit="N m s/rad", doc="feedback on s_r")
+    P: Any = diagonal("2n", unit="–", doc="adaptation gain (viscous entries first)")
+    pi_hat0: Any = vector("2n", 0.0, unit="N m s/rad, N m", doc="initial friction estimate π̂(0)")
+    projection: bool = flag(False, doc="project π̂ onto π ≤ 0 after each update")
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class ElasticGains(Gains):
+    """``elastic-lc`` (Paper E (12)-(14))."""
+
+    controller: ClassVar[str] = "elastic-lc"
+
+    K_x: Any = spd("m", unit="N/m, N m/rad", doc="stiffness on x, E(13)")
+    D_x: Any = spd("m", unit="N s/m, N m s/rad", doc="damping on ẋ, E(13)")
+    K_tau: Any = diagonal("n", unit="1/s²", doc="torque-loop stiffness, E(12b)")
+    D_tau: Any = diagonal("n", unit="1/s", doc="torque-loop damping, E(12b)")
+    K_eta: Any = spd("n", unit="N m/rad", doc="virtual-motor stiffness, E(12a)")
+    D_eta: Any = spd("n", unit="N m s/rad", doc="virtual-motor damping, E(12a)")
+    K_H: float = scalar(unit="1/J", doc="energy regulation gain, E(12a)")
+    alpha: float = scalar(0.0, unit="N m s/rad³", doc="energy transfer from the constraint space, E(13)")
+    eta_d: Any = vector("n", unit="rad", doc="set point η_d (None: the environment's)")
+    fd_step: float = scalar(1e-4, unit="s", strict=True, doc="step of the Taylor-curve differences")
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class CascadedGains(Gains):
+    """``cascaded`` (Paper E Sec. V): the rigid design tracked through the springs."""
+
+    controller: ClassVar[str] = "cascaded"
+
+    K_x: Any = spd("m", unit="N/m, N m/rad", doc="stiffness on x of the rigid design")
+    D_x: Any = spd("m", unit="N s/m, N m s/rad", doc="damping on ẋ of the rigid design")
+    K_H: float = scalar(unit="s/rad²", doc="energy gain of the rigid design")
+    K_tau: Any = diagonal("n", unit="1/s²", doc="torque-loop stiffness")
+    D_tau: Any = diagonal("n", unit="1/s", doc="torque-loop damping")
+    feedforward: str = choice("none", "first", "full", default="none",
+                              doc="derivatives of τ_des fed forward (baselines.cascaded)")
+    fd_step: float = scalar(1e-4, unit="s", strict=True, doc="step of the Taylor-curve differences")
+
+
+_FRICTION_D_S = (60.0, 50.0, 66.0, 51.0, 51.0)
+_FRICTION_K_S = (2.5, 2.0, 1.5, 1.0, 1.0)
+
+DEFAULT_GAINS: dict[tuple[str, str], Gains] = {
+    (ELASTIC_ARM, "elastic-lc"): ElasticGains(
+        K_x=[400.0, 400.0], D_x=[36.0, 36.0], K_tau=1600.0, D_tau=64.0, K_eta=100.0, D_eta=16.0, K_H=0.3, alpha=0.0),
+    (ELASTIC_ARM, "cascaded"): CascadedGains(
+        K_x=[400.0, 400.0], D_x=[36.0, 36.0], K_H=5.0, K_tau=1e4, D_tau=160.0, feedforward="none"),
+    (FRICTION_ARM, "friction-lc"): FrictionGains(
+        K_H=5.0, kappa=30.0, Q_s=0.07, D_s=_FRICTION_D_S, K_s=_FRICTION_K_S, P=[10.0] * 6 + [1.0] * 6),
+    (FRICTION_ARM, "rigid-lc"): RigidGains(
+        K_H=5.0, K_x=np.multiply(_FRICTION_K_S, _FRICTION_D_S), D_x=_FRICTION_K_S),
 }

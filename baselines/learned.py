@@ -1,10 +1,14 @@
-"""Trained Stable-Baselines3 policies, loaded from an ``lc-train`` output directory.
+"""Trained Stable-Baselines3 policies with the interface of the analytic controllers.
 
-``DIR/config.json`` says how the policy's environment is built (a residual environment id
-and its keywords, see :mod:`lc_envs.wrappers`), ``DIR/model.zip`` is the model (loadable
-with SB3's ``Algo.load``) and ``DIR/vecnormalize.pkl`` the observation normalization, if
-training used one. :class:`LearnedPolicy` exposes the same ``reset``/``act`` interface as the
-analytic controllers, so lc-eval runs both alike.
+:class:`SB3Policy` wraps a model (and the ``VecNormalize`` observation statistics it was
+trained with, if any) as a policy with ``reset``/``act``, so lc-eval and the training's
+periodic evaluation run learned and analytic policies alike. :class:`LearnedPolicy` loads
+one from an ``lc-train`` run directory:
+
+- ``DIR/config.json``: how the policy's environment is built (a residual environment id and
+  its keywords, see :mod:`baselines.residual`) and how it was trained;
+- ``DIR/model.zip``: the model (loadable with SB3's ``Algo.load``);
+- ``DIR/vecnormalize.pkl``: the observation normalization, if training used one.
 """
 
 from __future__ import annotations
@@ -16,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["ALGORITHMS", "LearnedPolicy", "algorithm_class", "read_config"]
+__all__ = ["ALGORITHMS", "LearnedPolicy", "SB3Policy", "algorithm_class", "read_config"]
 
 ALGORITHMS = ("sac", "td3", "ppo")
 
@@ -36,27 +40,55 @@ def read_config(directory: str | Path) -> dict[str, Any]:
     return json.loads(path.read_text())
 
 
-class LearnedPolicy:
-    """A trained policy acting on the environment described by its ``config.json``.
+class SB3Policy:
+    """A Stable-Baselines3 model as a memoryless policy (deterministic actions).
+
+    Args:
+        model: an SB3 algorithm instance.
+        normalizer: the ``VecNormalize`` whose observation statistics the model was trained
+            with (its ``normalize_obs`` is applied), or None.
+    """
+
+    name = "policy"
+
+    def __init__(self, model, normalizer=None):
+        self.model = model
+        self.normalizer = normalizer
+
+    def reset(self, obs: np.ndarray) -> None:
+        """Nothing to initialize: the base controller's state lives in the environment wrapper."""
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        """The deterministic action for one observation."""
+        if self.normalizer is not None:
+            obs = self.normalizer.normalize_obs(obs)
+        return self.model.predict(obs, deterministic=True)[0]
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        return {}
+
+    def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
+        pass
+
+
+class LearnedPolicy(SB3Policy):
+    """The policy of an ``lc-train`` run directory.
 
     Args:
         directory: the ``lc-train --out`` directory.
         model_file: ``model.zip`` (the final model) or ``best_model.zip`` (best evaluation).
     """
 
-    name = "policy"
-
     def __init__(self, directory: str | Path, model_file: str = "model.zip"):
         self.directory = Path(directory)
         self.config = read_config(self.directory)
-        algo = algorithm_class(self.config["algo"])
-        self.model = algo.load(self.directory / model_file, device="cpu")
-        self._obs_rms = None
+        model = algorithm_class(self.config["algo"]).load(self.directory / model_file, device="cpu")
+        normalizer = None
         stats_path = self.directory / "vecnormalize.pkl"
         if stats_path.exists():
             with stats_path.open("rb") as f:
-                vecnorm = pickle.load(f)
-            self._obs_rms = (vecnorm.obs_rms.mean, np.sqrt(vecnorm.obs_rms.var + vecnorm.epsilon), vecnorm.clip_obs)
+                normalizer = pickle.load(f)  # VecNormalize without its environment: statistics only
+        super().__init__(model, normalizer)
 
     @property
     def env_id(self) -> str:
@@ -65,20 +97,3 @@ class LearnedPolicy:
     @property
     def env_kwargs(self) -> dict[str, Any]:
         return dict(self.config["env_kwargs"])
-
-    def reset(self, obs: np.ndarray) -> None:
-        """The policy is memoryless (the base controller's state lives in the environment)."""
-
-    def act(self, obs: np.ndarray) -> np.ndarray:
-        """The deterministic action for one observation."""
-        if self._obs_rms is not None:
-            mean, std, clip = self._obs_rms
-            obs = np.clip((obs - mean) / std, -clip, clip)
-        action, _ = self.model.predict(obs, deterministic=True)
-        return action
-
-    def state_dict(self) -> dict[str, np.ndarray]:
-        return {}
-
-    def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
-        pass

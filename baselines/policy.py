@@ -14,16 +14,21 @@ and lc-eval treat analytic and learned policies alike:
 - ``predict(obs, state=None, episode_start=None, deterministic=True)`` accepts a batch of
   observations from a vectorized environment, keeps one internal state per sub-environment
   and resets it where ``episode_start`` is true.
+
+The base class owns what every controller shares: the gains (:mod:`baselines.gains`), the
+controller's model and its view of the task (:meth:`lc_envs.tasks.LimitCycleTask.for_model`),
+reading the observation by name, the diagnostics of the last tick and the internal state.
 """
 
 from __future__ import annotations
 
 import copy
 from abc import ABC, abstractmethod
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
+from baselines.gains import DEFAULT_GAINS, Gains
 from lc_envs.base_env import LimitCycleEnv
 
 __all__ = ["AnalyticController"]
@@ -36,27 +41,37 @@ class AnalyticController(ABC):
         env: the environment (wrapped or not); the controller reads its task, its control
             period and observation layout, and its Pinocchio model (nominal, or perturbed
             through ``model_mass_scale``).
-        model_mass_scale: factor on the link masses and inertias of the controller's model
-            (one or per link); 1 is the plant's nominal model.
+        gains: the controller's gains (default: ``DEFAULT_GAINS`` for this environment).
+        **overrides: single gains or options replacing those of ``gains``.
     """
 
     #: registry name
-    name: str = ""
+    name: ClassVar[str] = ""
+    #: the gains class of this controller
+    gains_class: ClassVar[type[Gains]]
     #: attributes that make up the internal state ξ (see ``state_dict``)
-    state_attributes: tuple[str, ...] = ()
+    state_attributes: ClassVar[tuple[str, ...]] = ()
 
-    def __init__(self, env, model_mass_scale: float | list[float] = 1.0):
-        base: LimitCycleEnv = env.unwrapped
-        if not isinstance(base, LimitCycleEnv):
-            raise TypeError(f"{type(self).__name__} needs an lc_envs environment, got {type(base).__name__}")
-        self.env_id = base.env_id
-        self.dt = base.control_dt
-        self.obs_slices = base.obs_slices
-        self.action_low = base.action_space.low.astype(np.float64)
-        self.action_high = base.action_space.high.astype(np.float64)
-        self.model = base.dynamics if np.all(np.asarray(model_mass_scale) == 1.0) else \
-            base.dynamics.perturbed(model_mass_scale)
-        self.model_mass_scale = model_mass_scale
+    def __init__(self, env, gains: Gains | None = None, **overrides: Any):
+        plant = env.unwrapped
+        if not isinstance(plant, LimitCycleEnv):
+            raise TypeError(f"{type(self).__name__} needs an lc_envs environment, got {type(plant).__name__}")
+        if gains is None:
+            if (plant.env_id, self.name) not in DEFAULT_GAINS:
+                raise ValueError(f"controller {self.name!r} has no default gains for {plant.env_id}")
+            gains = DEFAULT_GAINS[(plant.env_id, self.name)]
+        if not isinstance(gains, self.gains_class):
+            raise TypeError(f"{self.name} takes {self.gains_class.__name__}, got {type(gains).__name__}")
+        self.gains = gains.replace(**overrides).shaped(plant.dynamics.nq)
+        self.env_id = plant.env_id
+        self.dt = plant.control_dt
+        self.obs_slices = plant.obs_slices
+        self.action_low = plant.action_space.low.astype(np.float64)
+        self.action_high = plant.action_space.high.astype(np.float64)
+        self.model = plant.dynamics if self.gains.nominal_model else plant.dynamics.perturbed(self.gains.model_mass_scale)
+        #: the task as the controller's model sees it (its energy, nullspace terms, q̄)
+        self.task = plant.task.for_model(self.model)
+        self._last: dict[str, Any] = {}
         self._batch: list[AnalyticController] = []
 
     # --- one episode, one observation -----------------------------------------------------
@@ -71,7 +86,7 @@ class AnalyticController(ABC):
 
     def diagnostics(self) -> dict[str, Any]:
         """Controller-internal quantities of the last tick, for logging and plots."""
-        return {}
+        return dict(self._last)
 
     def state_dict(self) -> dict[str, np.ndarray]:
         """A copy of the internal state ξ (to restore it later, e.g. for return maps)."""
@@ -119,3 +134,7 @@ class AnalyticController(ABC):
     def split(self, obs: np.ndarray) -> dict[str, np.ndarray]:
         """The observation as named parts (``q``, ``qdot``, ..., ``H_d``)."""
         return {k: obs[s] for k, s in self.obs_slices.items()}
+
+    def desired_energy(self, obs: np.ndarray) -> float:
+        """H_d [J] as the observation carries it."""
+        return float(obs[self.obs_slices["H_d"]][0])

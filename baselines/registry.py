@@ -7,7 +7,6 @@ clear error.
 
 from __future__ import annotations
 
-import inspect
 from typing import Any
 
 from baselines.cascaded import CascadedController
@@ -16,9 +15,8 @@ from baselines.friction import FrictionCompensatedController
 from baselines.gains import DEFAULT_GAINS
 from baselines.policy import AnalyticController
 from baselines.rigid import RigidLimitCycleController
-from lc_envs.validation import check_keys
 
-__all__ = ["CONTROLLERS", "make_controller", "controller_names"]
+__all__ = ["CONTROLLERS", "controller_names", "make_controller"]
 
 CONTROLLERS: dict[str, type[AnalyticController]] = {
     cls.name: cls for cls in (RigidLimitCycleController, FrictionCompensatedController, ElasticLimitCycleController,
@@ -41,7 +39,4 @@ def make_controller(name: str, env, **overrides: Any) -> AnalyticController:
     if (env_id, name) not in DEFAULT_GAINS:
         raise ValueError(f"controller {name!r} does not apply to {env_id}; "
                          f"available there: {', '.join(controller_names(env_id))}")
-    cls = CONTROLLERS[name]
-    accepted = [p for p in inspect.signature(cls.__init__).parameters if p not in ("self", "env")]
-    check_keys(overrides, accepted, f"option(s) for controller {name!r}")
-    return cls(env, **{**DEFAULT_GAINS[(env_id, name)], **overrides})
+    return CONTROLLERS[name](env, **overrides)

@@ -39,7 +39,7 @@ HYPERPARAMS = {"eval_freq": 5_000, "eval_episodes": 3}
 
 
 def _train(out: Path, base: str, extra: dict, timesteps: int, hyperparams: Path) -> subprocess.Popen:
-    cmd = [sys.executable, "-m", "baselines.train_cli", "--env", PLANT, "--base", base, "--algo", "sac",
+    cmd = [sys.executable, "-m", "train.cli", "--env", PLANT, "--base", base, "--algo", "sac",
            "--timesteps", str(timesteps), "--seed", "0", "--out", str(out), "--hyperparams", str(hyperparams),
            "--env-kwargs", json.dumps({**PLANT_KWARGS, **AGENT, **extra}), "--quiet"]
     return subprocess.Popen(cmd)

@@ -1,19 +1,20 @@
-"""``lc-eval``: simulate limit-cycle controllers and compare them on energy and orbit metrics.
+"""lc-eval: simulate limit-cycle controllers and compare them on energy and orbit metrics.
 
-    lc-eval                                   # the quick default scenario
-    lc-eval --list                            # scenarios and controllers
-    lc-eval --scenario friction-paper --out runs/friction-paper
-    lc-eval --env lc_envs/FrictionArm-v0 --controller rigid-lc --controller friction-lc \\
-            --env-kwargs '{"H_d": 0.3}' --episodes 4 --seed 0 --out runs/mine --workers 2
-    lc-eval --scenario sweep-mass --out runs/sweep --resume    # complete an interrupted run
-    lc-eval --summarize runs/sweep                             # rebuild summary and report
+examples:
+  lc-eval                                   # the quick default scenario
+  lc-eval --list                            # scenarios and controllers
+  lc-eval --scenario friction-paper --out runs/friction-paper
+  lc-eval --env lc_envs/FrictionArm-v0 --controller rigid-lc --controller friction-lc \\
+          --env-kwargs '{"H_d": 0.3}' --episodes 4 --seed 0 --out runs/mine --workers 2
+  lc-eval --scenario sweep-mass --out runs/sweep --resume    # complete an interrupted run
+  lc-eval --summarize runs/sweep                             # rebuild summary and report
 
-With ``--env``, every ``--controller`` is one case (named after it) and the episodes start
-from seeded random states near the submanifold (``initial_state="random"``) unless
-``--env-kwargs`` says otherwise; episode k uses seed S + k. Results are written to the
-output directory as they come (see :mod:`eval.runner`), the summary table is printed.
-``--workers N`` runs episodes in N local processes (the same numbers as one), ``--backend
-ray`` on a Ray cluster (``--ray-address``; a local instance without it).
+With --env, every --controller is one case (named after it) and the episodes start from
+seeded random states near the submanifold (initial_state "random") unless --env-kwargs
+says otherwise; episode k uses seed S + k. Results are written to the output directory as
+they come (episodes.jsonl), the summary table is printed. --workers N runs episodes in N
+local processes (the same numbers as one), --backend ray on a Ray cluster (--ray-address;
+a local instance without it).
 """
 
 from __future__ import annotations
@@ -25,13 +26,15 @@ from pathlib import Path
 
 from baselines import CONTROLLERS, controller_names
 from eval.scenarios import SCENARIOS, Case, Scenario, get_scenario
+from lc_envs.registration import PLANT_IDS, plant_id
 
 __all__ = ["main"]
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="lc-eval", description=__doc__.split("\n\n")[0],
-                                formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__.split("\n\n", 1)[1])
+    description, epilog = __doc__.split("\n\n", 1)
+    p = argparse.ArgumentParser(prog="lc-eval", description=description.split(": ", 1)[1],
+                                formatter_class=argparse.RawDescriptionHelpFormatter, epilog=epilog)
     what = p.add_mutually_exclusive_group()
     what.add_argument("--scenario", help="run a named scenario (see --list); default: 'default'")
     what.add_argument("--env", help="environment id for an ad-hoc run, e.g. lc_envs/FrictionArm-v0")
@@ -76,7 +79,7 @@ def _list() -> str:
             lines.append(f"      ... {len(s.cases) - 12} more cases")
     lines.append("Controllers:")
     for name in sorted(CONTROLLERS):
-        envs = [eid for eid in ("lc_envs/ElasticArm-v0", "lc_envs/FrictionArm-v0") if name in controller_names(eid)]
+        envs = [eid for eid in PLANT_IDS if name in controller_names(eid)]
         lines.append(f"  {name:<24} {CONTROLLERS[name].__doc__.strip().splitlines()[0]}  [{', '.join(envs)}]")
     return "\n".join(lines)
 
@@ -92,8 +95,8 @@ def _adhoc_scenario(args, parser) -> Scenario:
         from baselines.learned import read_config
 
         config = read_config(directory)
-        plant = config["env_id"].replace("Residual-v0", "-v0")
-        if args.env and args.env.replace("Residual-v0", "-v0") != plant:
+        plant = plant_id(config["env_id"])
+        if args.env and plant_id(args.env) != plant:
             parser.error(f"--policy {directory} was trained on {plant}, not on --env {args.env}")
         label = f"{config['algo']}+{config['base']}"
         names = {c.name for c in cases}

@@ -77,8 +77,8 @@ def return_map_jacobian(set_state: Callable[[np.ndarray], None], step: Callable[
         delta: perturbation size (scalar or per coordinate).
     """
     delta = np.broadcast_to(np.asarray(delta, dtype=float), x_star.shape)
-    base = _run_to_crossing(set_state, step, section, x_star, dt, 0.5 * period_guess, 3.0 * period_guess)
-    if base is None:
+    reference = _run_to_crossing(set_state, step, section, x_star, dt, 0.5 * period_guess, 3.0 * period_guess)
+    if reference is None:
         return None
     columns = []
     for i in range(len(x_star)):
@@ -91,7 +91,7 @@ def return_map_jacobian(set_state: Callable[[np.ndarray], None], step: Callable[
         columns.append((plus[0] - minus[0]) / (2.0 * delta[i]))
     jac = np.column_stack(columns)
     eig = np.linalg.eigvals(jac)
-    return FloquetResult(eig[np.argsort(-np.abs(eig))], base[1], jac)
+    return FloquetResult(eig[np.argsort(-np.abs(eig))], reference[1], jac)
 
 
 def closed_loop_floquet(env, policy, settle_seconds: float, seed: int = 0, delta: float = 1e-5,
@@ -100,21 +100,19 @@ def closed_loop_floquet(env, policy, settle_seconds: float, seed: int = 0, delta
 
     ``env`` should have a constant H_d, no pushes and no observation noise.
     """
-    from eval.orbit import reference_orbit
-
-    base = env.unwrapped
-    orbit = reference_orbit(env, base.task.schedule(0.0))
+    plant = env.unwrapped
+    orbit = plant.task.reference_orbit(plant.task.schedule(0.0))
     if orbit.period is None:
         return None
-    slices = {k: s for k, s in base.obs_slices.items() if k != "H_d"}
+    slices = {k: s for k, s in plant.obs_slices.items() if k != "H_d"}
     n_state = max(s.stop for s in slices.values())
 
     def section(x):
-        return float(orbit.direction @ (x[slices["q"]] - orbit.q_bar))
+        return float(orbit.section(x[slices["q"]]))
 
     obs, _ = env.reset(seed=seed)
     policy.reset(obs)
-    dt = base.control_dt
+    dt = plant.control_dt
     for _ in range(int(round(settle_seconds / dt))):
         obs, _, _, truncated, info = env.step(policy.act(obs))
         if truncated:
@@ -135,7 +133,7 @@ def closed_loop_floquet(env, policy, settle_seconds: float, seed: int = 0, delta
         return None
     x_star = obs[:n_state].copy()
     ctrl_state = policy.state_dict()
-    pending = base.pending_actions()
+    pending = plant.pending_actions()
 
     current = {"obs": obs}
 

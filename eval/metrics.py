@@ -21,8 +21,8 @@ for the per-phase metrics). Units in brackets.
   energy ½ ẋᵀΛxẋ stays below 1 % of its peak over the episode (Paper E Figs. 7-8); the
   nullspace part ½ Λn v² oscillates with the motion, so it is plotted, not scored.
 - ``orbit_error`` [rad]: RMS over the final window of the phase-free distance of the link state
-  to the desired orbit L_d at H_d (:mod:`eval.orbit`: d² = ‖Δq‖² + ‖Δq̇‖²/ω², ω = 2π/T of the
-  reference orbit); also per phase.
+  to the desired orbit L_d at H_d (:mod:`lc_envs.orbit`: d² = ‖Δq‖² + ‖Δq̇‖²/ω², ω = 2π/T of
+  the reference orbit); also per phase.
 - ``period`` [s] and ``amplitude`` [rad] of the oscillating coordinate s = Z(q̄)·(q − q̄) over
   the final window (amplitude: half its peak-to-peak range); null without an oscillation.
 - ``floquet_max``: the largest non-trivial Floquet multiplier magnitude of the closed loop
@@ -36,11 +36,11 @@ from typing import Any
 
 import numpy as np
 
-from eval.orbit import ReferenceOrbit, oscillation_period_amplitude
 from eval.trajectory import Trajectory
+from lc_envs.orbit import ReferenceOrbit
 from lc_envs.schedule import EnergySchedule
 
-__all__ = ["FINAL_WINDOW", "episode_metrics", "METRIC_NAMES"]
+__all__ = ["FINAL_WINDOW", "METRIC_NAMES", "METRIC_UNITS", "episode_metrics", "oscillation_period_amplitude"]
 
 FINAL_WINDOW = 0.2
 ENERGY_TOL_REL, ENERGY_TOL_ABS, CONSTRAINT_TOL = 0.05, 0.005, 5e-3
@@ -50,6 +50,11 @@ KE_SETTLE_FRACTION = 0.01
 METRIC_NAMES = ("energy_rmse", "H_final_mean", "constraint_rmse", "convergence_time", "torque_sq_integral",
                 "motor_work_pos", "peak_torque", "motor_power_final", "ke_constraint_settle_time", "orbit_error",
                 "period", "amplitude", "floquet_max")
+#: the unit of each metric, for table headers
+METRIC_UNITS = {"energy_rmse": "J", "H_final_mean": "J", "constraint_rmse": "x", "convergence_time": "s",
+                "torque_sq_integral": "N² m² s", "motor_work_pos": "J", "peak_torque": "N m", "motor_power_final": "W",
+                "ke_constraint_settle_time": "s", "orbit_error": "rad", "period": "s", "amplitude": "rad",
+                "floquet_max": "–"}
 
 
 def _window(t: np.ndarray, start: float, stop: float) -> np.ndarray:
@@ -67,7 +72,7 @@ def _window_metrics(traj: Trajectory, mask: np.ndarray, orbit: ReferenceOrbit | 
         "motor_power_final": float(np.mean(np.maximum(traj.motor_power[mask], 0.0))),
     }
     if orbit is not None:
-        out["orbit_error"] = float(np.sqrt(np.mean(orbit.distance(traj.q[mask], traj.qd[mask]) ** 2)))
+        out["orbit_error"] = float(np.sqrt(np.mean(orbit.distance(traj.q[mask], traj.qdot[mask]) ** 2)))
     return out
 
 
@@ -118,3 +123,23 @@ def episode_metrics(traj: Trajectory, orbits: dict[float, ReferenceOrbit] | None
     out["phases"] = phases
     return out
 
+
+
+def oscillation_period_amplitude(t: np.ndarray, q: np.ndarray, orbit: ReferenceOrbit,
+                                 min_amplitude: float = 1e-4) -> tuple[float | None, float | None]:
+    """(period [s], amplitude [rad]) of s(t) = Z(q̄)·(q(t) − q̄), the oscillating coordinate.
+
+    The amplitude is half the peak-to-peak range of s; the period the mean time between
+    upward crossings of its mean value. Both are None when there is no oscillation
+    (amplitude below ``min_amplitude`` or fewer than two crossings).
+    """
+    s = orbit.section(q)
+    amplitude = 0.5 * float(s.max() - s.min())
+    if amplitude < min_amplitude:
+        return None, None
+    c = s - s.mean()
+    up = np.flatnonzero((c[:-1] < 0) & (c[1:] >= 0))
+    if len(up) < 2:
+        return None, amplitude
+    crossing_times = t[up] - c[up] * (t[up + 1] - t[up]) / (c[up + 1] - c[up])
+    return float(np.mean(np.diff(crossing_times))), amplitude

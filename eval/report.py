@@ -19,32 +19,19 @@ import platform
 import shlex
 import sys
 from datetime import datetime, timezone
-from importlib import metadata
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from eval.plots import plot_energy_comparison, plot_episode, plot_kinetic_energy_split, plot_sweep, slug
-from eval.runner import EpisodeResult, jsonable, read_episodes
+from eval.records import jsonable, read_episodes, versions
+from eval.runner import EpisodeResult
 from eval.scenarios import Case, Scenario, get_scenario
-from eval.summary import evaluate_checks, phase_table, summarize, summary_table
+from eval.summary import evaluate_expectations, phase_table, summarize, summary_table
 from eval.trajectory import SERIES, Trajectory
 
-__all__ = ["finish_run", "summarize_dir", "write_run_info", "versions"]
-
-_PACKAGES = ("lc-envs", "numpy", "scipy", "mujoco", "pin", "gymnasium", "stable-baselines3", "torch", "matplotlib")
-
-
-def versions() -> dict[str, str]:
-    """Python and the versions of the packages the results depend on."""
-    out = {"python": platform.python_version()}
-    for name in _PACKAGES:
-        try:
-            out[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            out[name] = "not installed"
-    return out
+__all__ = ["finish_run", "summarize_dir", "write_run_info"]
 
 
 def write_run_info(out_dir: Path, scenario: Scenario, seeds: list[int], argv: list[str] | None = None) -> None:
@@ -82,7 +69,7 @@ def finish_run(scenario: Scenario, results: list[EpisodeResult], out_dir: Path, 
     """Write summary.json, summary.md, report.md and the plots; return the summary markdown."""
     records = [r.record for r in results]
     summary = summarize(records, [c.name for c in scenario.cases])
-    checks = evaluate_checks(scenario.checks, summary)
+    checks = evaluate_expectations(scenario.expectations, summary)
     (out_dir / "summary.json").write_text(json.dumps(jsonable(
         {"scenario": scenario.name, "description": scenario.description, "cases": summary, "checks": checks}), indent=2))
     text = _summary_markdown(scenario, summary, checks, ci=False)

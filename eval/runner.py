@@ -18,7 +18,7 @@ backend or the number of workers (only the order of the lines may differ).
 from __future__ import annotations
 
 import json
-import os
+from collections import OrderedDict
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -32,10 +32,11 @@ from tqdm import tqdm
 
 import lc_envs  # noqa: F401  (registers the environments)
 from eval.metrics import episode_metrics
+from eval.records import EpisodeLog, jsonable, read_episodes
 from eval.scenarios import Case
 from eval.trajectory import Trajectory, rollout
 
-__all__ = ["EpisodeResult", "RunOptions", "run_cases", "read_episodes", "jsonable", "make_policy", "episode_steps"]
+__all__ = ["EpisodeResult", "RunOptions", "case_env", "episode_steps", "make_policy", "run_cases"]
 
 #: settle time before the return-map measurement [s] (capped by the episode length)
 FLOQUET_SETTLE_SECONDS = 20.0
@@ -61,23 +62,6 @@ class EpisodeResult:
     trajectory: Trajectory | None
 
 
-def jsonable(value: Any) -> Any:
-    """JSON-ready copy: NumPy types to Python, non-finite floats to None."""
-    if isinstance(value, dict):
-        return {str(k): jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return jsonable(value.tolist())
-    if isinstance(value, (np.floating, float)):
-        return float(value) if np.isfinite(value) else None
-    if isinstance(value, np.integer):
-        return int(value)
-    if isinstance(value, np.bool_):
-        return bool(value)
-    return value
-
-
 def make_policy(case: Case, env):
     """The policy of a case: a trained one (``policy_dir``) or an analytic controller from the registry."""
     if case.policy_dir is not None:
@@ -89,22 +73,35 @@ def make_policy(case: Case, env):
     return make_controller(case.controller, env, **case.controller_kwargs)
 
 
-def _orbits(env, schedule_values) -> dict[float, Any]:
-    from eval.orbit import reference_orbit
+_ENV_CACHE_SIZE = 8
+_envs: OrderedDict[str, gym.Env] = OrderedDict()
 
-    return {float(h): reference_orbit(env, h) for h in set(schedule_values)}
+
+def case_env(env_id: str, env_kwargs: dict[str, Any]) -> gym.Env:
+    """The environment of a case, made once per process and reused for its episodes.
+
+    Every episode resets it with its own seed, so reuse changes no number; it keeps the
+    task's reference orbits (:meth:`lc_envs.tasks.LimitCycleTask.reference_orbit`) from one
+    episode to the next. The last few environments are kept.
+    """
+    key = json.dumps([env_id, jsonable(env_kwargs)], sort_keys=True)
+    if key in _envs:
+        _envs.move_to_end(key)
+        return _envs[key]
+    env = _envs[key] = gym.make(env_id, **env_kwargs)
+    while len(_envs) > _ENV_CACHE_SIZE:
+        _envs.popitem(last=False)[1].close()
+    return env
 
 
 def run_episode(case: Case, seed: int, floquet_max: float | None, progress: Callable[[int], None] | None = None
                 ) -> tuple[dict[str, Any], Trajectory]:
     """Simulate one episode of a case; its JSON record and trajectory."""
-    env = gym.make(case.env_id, **case.env_kwargs)
-    try:
-        policy = make_policy(case, env)
-        traj = rollout(env, policy, seed, record_hz=case.record_hz, progress=progress)
-        orbits = _orbits(env, [h for _, h in traj.schedule])
-    finally:
-        env.close()
+    env = case_env(case.env_id, case.env_kwargs)
+    policy = make_policy(case, env)
+    traj = rollout(env, policy, seed, record_hz=case.record_hz, progress=progress)
+    task = env.unwrapped.task
+    orbits = {float(h): task.reference_orbit(h) for h in {h for _, h in traj.schedule}}
     record = {
         "env": case.env_id, "controller": case.controller, "case": case.name, "seed": seed,
         "env_kwargs": case.env_kwargs, "controller_kwargs": case.controller_kwargs,
@@ -124,10 +121,9 @@ def case_floquet(case: Case, seed: int) -> float | None:
 
     if case.policy_dir is not None:
         return None
-    env = gym.make(case.env_id, **case.env_kwargs)
-    h_d = env.unwrapped.task.schedule.values[-1]
-    settle = min(env.unwrapped.config.episode_seconds, FLOQUET_SETTLE_SECONDS)
-    env.close()
+    plant = case_env(case.env_id, case.env_kwargs).unwrapped
+    h_d = plant.task.schedule.values[-1]
+    settle = min(plant.config.episode_seconds, FLOQUET_SETTLE_SECONDS)
     if h_d <= 0.0:
         return None
     kwargs = {**case.env_kwargs, "H_d": h_d, "pushes": None, "obs_noise": 0.0, "episode_seconds": settle + 1e4}
@@ -141,14 +137,12 @@ def case_floquet(case: Case, seed: int) -> float | None:
 
 def episode_steps(case: Case) -> int:
     """Control steps of one episode of a case."""
-    env = gym.make(case.env_id, **case.env_kwargs)
+    env = case_env(case.env_id, case.env_kwargs)
     try:
         repeat = env.get_wrapper_attr("action_repeat")
     except AttributeError:
         repeat = 1
-    steps = int(np.ceil(env.unwrapped.config.episode_seconds / (env.unwrapped.control_dt * repeat) - 1e-9))
-    env.close()
-    return steps
+    return int(np.ceil(env.unwrapped.config.episode_seconds / (env.unwrapped.control_dt * repeat) - 1e-9))
 
 
 def _episode_task(case: Case, seed: int, floquet_max: float | None, save_dir: str | None, progress=None):
@@ -165,30 +159,6 @@ def _save_trajectory(directory: Path, case: str, seed: int, traj: Trajectory) ->
     path = directory / f"{slug(case)}__seed{seed}.npz"
     np.savez_compressed(path, **traj.arrays(), schedule=np.asarray(traj.schedule, dtype=float))
     return path
-
-
-def read_episodes(path: Path) -> list[dict[str, Any]]:
-    """The records of an ``episodes.jsonl``; a last line cut by an interruption is dropped."""
-    if not path.exists():
-        return []
-    records = []
-    lines = path.read_text(encoding="utf-8").splitlines()
-    for i, line in enumerate(lines):
-        if not line.strip():
-            continue
-        try:
-            records.append(json.loads(line))
-        except json.JSONDecodeError:
-            if i == len(lines) - 1:
-                break  # the episode being written when the run was stopped
-            raise ValueError(f"{path}: line {i + 1} is not valid JSON") from None
-    return records
-
-
-def _rewrite_clean(path: Path, records: list[dict[str, Any]]) -> None:
-    with path.open("w", encoding="utf-8") as sink:
-        for rec in records:
-            sink.write(json.dumps(rec) + "\n")
 
 
 class _Backend:
@@ -252,7 +222,6 @@ def run_cases(cases: Sequence[Case], seeds: Sequence[int], out_dir: Path, option
     if existing and not resume:
         raise ValueError(f"{path} already holds {len(existing)} episodes: pass --resume to complete the run, "
                          "or choose another --out")
-    _rewrite_clean(path, existing)
     by_name = {c.name: c for c in cases}
     done = {(r["case"], r["seed"]) for r in existing if r["case"] in by_name}
     results = [EpisodeResult(by_name[r["case"]], r["seed"], r, None) for r in existing if r["case"] in by_name]
@@ -266,17 +235,14 @@ def run_cases(cases: Sequence[Case], seeds: Sequence[int], out_dir: Path, option
     steps = {c.name: episode_steps(c) for c in todo_cases}
     try:
         with tqdm(total=sum(steps[c.name] for c, _ in todo), unit="step", unit_scale=True,
-                  disable=not options.show_progress, dynamic_ncols=True) as bar, \
-                path.open("a", encoding="utf-8") as sink:
+                  disable=not options.show_progress, dynamic_ncols=True) as bar, EpisodeLog(path, existing) as log:
             for (case, _), value in backend.map_unordered(case_floquet, [(c, seeds[0]) for c in needs_floquet]):
                 floquet[case.name] = value
                 bar.set_postfix_str(f"floquet {case.name}: {value if value is None else round(value, 4)}")
             args = [(c, s, floquet.get(c.name), save_dir) for c, s in todo]
             step_progress = bar.update if backend.serial else None
             for (case, seed, _, _), (record, traj) in backend.map_unordered(_episode_task, args, step_progress):
-                sink.write(json.dumps(record) + "\n")
-                sink.flush()
-                os.fsync(sink.fileno())
+                log.append(record)
                 results.append(EpisodeResult(case, seed, record, traj))
                 bar.set_postfix_str(f"{case.name} seed {seed}")
                 if not backend.serial:

@@ -1,8 +1,8 @@
 """Named sets of evaluation cases (``lc-eval --scenario NAME``), with the expectations they check.
 
 A case is one (environment, keywords, controller, options) combination, run for a list of
-seeds; an expectation is a named check of the per-case summary (means over seeds) that
-the runner evaluates and reports in ``summary.json``/``summary.md``.
+seeds; an expectation (:mod:`eval.expectations`) is a check of the per-case summary (means
+over seeds) that the runner evaluates and reports in ``summary.json``/``summary.md``.
 """
 
 from __future__ import annotations
@@ -11,7 +11,10 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-__all__ = ["Case", "Check", "Scenario", "Sweep", "SCENARIOS", "get_scenario"]
+from eval.expectations import Expectation, Value
+from lc_envs.registration import ELASTIC_ARM, FRICTION_ARM
+
+__all__ = ["SCENARIOS", "Case", "Scenario", "Sweep", "get_scenario"]
 
 
 @dataclass(frozen=True)
@@ -47,14 +50,6 @@ class Case:
 
 
 @dataclass(frozen=True)
-class Check:
-    """An expectation on the summary: ``test(summary_by_case) -> (passed, measured text)``."""
-
-    description: str
-    test: Callable[[dict[str, dict[str, Any]]], tuple[bool, str]]
-
-
-@dataclass(frozen=True)
 class Sweep:
     """A scenario whose cases vary one parameter: plotted as metric against parameter."""
 
@@ -68,20 +63,8 @@ class Scenario:
     description: str
     cases: tuple[Case, ...]
     episodes: int = 1
-    checks: tuple[Check, ...] = ()
+    expectations: tuple[Expectation, ...] = ()
     sweep: Sweep | None = None
-
-
-def _mean(summary: dict[str, dict[str, Any]], case: str, metric: str) -> float:
-    return summary[case]["metrics"][metric]["mean"]
-
-
-def _phase_mean(summary: dict[str, dict[str, Any]], case: str, phase: int, metric: str) -> float:
-    return summary[case]["phases"][phase][metric]["mean"]
-
-
-def _check(description: str, fn: Callable[[Callable[[str, str], float]], tuple[bool, str]]) -> Check:
-    return Check(description, lambda summary: fn(lambda case, metric: _mean(summary, case, metric)))
 
 
 # --- Paper F Sec. IV in simulation ----------------------------------------------------------
@@ -97,7 +80,7 @@ FRICTION_PAPER_ENV = {"H_d": FRICTION_H_D, "episode_seconds": 60.0, "pushes": li
 #: controller model error of the mismatch case: every link mass (and inertia) +20 %
 MISMATCH_MASS_SCALE = 1.2
 
-_F = "lc_envs/FrictionArm-v0"
+_F = FRICTION_ARM
 FRICTION_PAPER = Scenario(
     name="friction-paper",
     description=(
@@ -111,22 +94,14 @@ FRICTION_PAPER = Scenario(
              {"model_mass_scale": MISMATCH_MASS_SCALE}),
         Case("compensated-projection", _F, "friction-lc", FRICTION_PAPER_ENV, {"projection": True}),
     ),
-    checks=(
-        _check("uncompensated: H_final_mean <= 0.5 H_d (Fig. 6, no sustained oscillation)",
-               lambda m: (m("uncompensated", "H_final_mean") <= 0.5 * FRICTION_H_D,
-                          f"H_final_mean = {m('uncompensated', 'H_final_mean'):.4f} J")),
-        _check("compensated: energy_rmse <= 0.05 H_d (Fig. 7/8)",
-               lambda m: (m("compensated", "energy_rmse") <= 0.05 * FRICTION_H_D,
-                          f"energy_rmse = {m('compensated', 'energy_rmse'):.5f} J")),
-        _check("compensated: constraint_rmse <= 1e-3 rad",
-               lambda m: (m("compensated", "constraint_rmse") <= 1e-3,
-                          f"constraint_rmse = {m('compensated', 'constraint_rmse'):.2e} rad")),
-        _check("compensated-mismatch: |H_final_mean - H_d| <= 0.25 H_d",
-               lambda m: (abs(m("compensated-mismatch", "H_final_mean") - FRICTION_H_D) <= 0.25 * FRICTION_H_D,
-                          f"H_final_mean = {m('compensated-mismatch', 'H_final_mean'):.4f} J")),
-        _check("compensated-mismatch: energy_rmse larger than compensated",
-               lambda m: (m("compensated-mismatch", "energy_rmse") > m("compensated", "energy_rmse"),
-                          f"{m('compensated-mismatch', 'energy_rmse'):.5f} J vs {m('compensated', 'energy_rmse'):.5f} J")),
+    expectations=(
+        Expectation(Value("uncompensated", "H_final_mean"), "<=", FRICTION_H_D, factor=0.5,
+                    source="0.5 H_d; Fig. 6, no sustained oscillation"),
+        Expectation(Value("compensated", "energy_rmse"), "<=", FRICTION_H_D, factor=0.05, source="0.05 H_d; Fig. 7/8"),
+        Expectation(Value("compensated", "constraint_rmse"), "<=", 1e-3),
+        Expectation(Value("compensated-mismatch", "H_final_mean"), "<=", FRICTION_H_D, factor=0.25,
+                    around=FRICTION_H_D, source="0.25 H_d"),
+        Expectation(Value("compensated-mismatch", "energy_rmse"), ">", Value("compensated", "energy_rmse")),
     ),
 )
 
@@ -142,10 +117,9 @@ FRICTION_BIGPUSH = Scenario(
         Case("pure", _F, "friction-lc", BIG_PUSH_ENV),
         Case("projection", _F, "friction-lc", BIG_PUSH_ENV, {"projection": True}),
     ),
-    checks=(
-        _check("projection: back at H_d after the push (|H_final_mean - H_d| <= 0.05 H_d)",
-               lambda m: (abs(m("projection", "H_final_mean") - FRICTION_H_D) <= 0.05 * FRICTION_H_D,
-                          f"H_final_mean = {m('projection', 'H_final_mean'):.4f} J")),
+    expectations=(
+        Expectation(Value("projection", "H_final_mean"), "<=", FRICTION_H_D, factor=0.05, around=FRICTION_H_D,
+                    source="0.05 H_d: back at H_d after the push"),
     ),
 )
 
@@ -166,16 +140,11 @@ FRICTION_SWEEP = Scenario(
 
 # --- Paper E Sec. V --------------------------------------------------------------------------
 
-_E = "lc_envs/ElasticArm-v0"
+_E = ELASTIC_ARM
 #: H_d = 1 J for 20 s, then 0 for 20 s, from the paper start; no input constraints, as in the
 #: paper (the K_tau = 1e8 cascade spins the rotors to ~300 rad/s in its first milliseconds)
 ELASTIC_PAPER_ENV = {"H_d": [[0.0, 1.0], [20.0, 0.0]], "episode_seconds": 40.0, "initial_state": "paper",
                      "torque_limit": 1e9, "max_joint_velocity": 1e4}
-
-
-def _phase_check(description: str, fn) -> Check:
-    return Check(description, lambda summary: fn(lambda case, k, metric: _phase_mean(summary, case, k, metric),
-                                                  lambda case, metric: _mean(summary, case, metric)))
 
 
 ELASTIC_PAPER = Scenario(
@@ -194,28 +163,16 @@ ELASTIC_PAPER = Scenario(
         Case("cascaded-1e4-full", _E, "cascaded", ELASTIC_PAPER_ENV,
              {"K_tau": 1e4, "D_tau": 160.0, "feedforward": "full"}),
     ),
-    checks=tuple(
-        [_phase_check(f"{c}: phase {k + 1} constraint_rmse <= 1e-3 (Fig. 5)",
-                      lambda p, m, c=c, k=k: (p(c, k, "constraint_rmse") <= 1e-3,
-                                              f"{p(c, k, 'constraint_rmse'):.2e}"))
-         for c in ("alpha0", "alpha30") for k in (0, 1)]
-        + [_phase_check(f"{c}: phase 1 energy_rmse <= 0.01 J (Fig. 6)",
-                        lambda p, m, c=c: (p(c, 0, "energy_rmse") <= 0.01, f"{p(c, 0, 'energy_rmse'):.4f} J"))
-           for c in ("alpha0", "alpha30")]
-        + [_phase_check(f"{c}: phase 2 H_final_mean <= 0.02 J (Fig. 6)",
-                        lambda p, m, c=c: (p(c, 1, "H_final_mean") <= 0.02, f"{p(c, 1, 'H_final_mean'):.4f} J"))
-           for c in ("alpha0", "alpha30")]
-        + [_check("alpha30 settles the constraint-space kinetic energy sooner than alpha0 (Figs. 7-8)",
-                  lambda m: (m("alpha30", "ke_constraint_settle_time") < m("alpha0", "ke_constraint_settle_time"),
-                             f"{m('alpha30', 'ke_constraint_settle_time'):.3f} s vs "
-                             f"{m('alpha0', 'ke_constraint_settle_time'):.3f} s")),
-           _phase_check("cascaded-1e8: phase 1 energy_rmse <= 0.05 J (Fig. 9)",
-                        lambda p, m: (p("cascaded-1e8", 0, "energy_rmse") <= 0.05,
-                                      f"{p('cascaded-1e8', 0, 'energy_rmse'):.4f} J")),
-           _phase_check("cascaded-1e4: phase 1 energy_rmse at least twice cascaded-1e8's (Fig. 9)",
-                        lambda p, m: (p("cascaded-1e4", 0, "energy_rmse") >= 2 * p("cascaded-1e8", 0, "energy_rmse"),
-                                      f"{p('cascaded-1e4', 0, 'energy_rmse'):.4f} J vs "
-                                      f"{p('cascaded-1e8', 0, 'energy_rmse'):.4f} J"))]
+    expectations=(
+        *(Expectation(Value(c, "constraint_rmse", phase=k), "<=", 1e-3, source="Fig. 5")
+          for c in ("alpha0", "alpha30") for k in (1, 2)),
+        *(Expectation(Value(c, "energy_rmse", phase=1), "<=", 0.01, source="Fig. 6") for c in ("alpha0", "alpha30")),
+        *(Expectation(Value(c, "H_final_mean", phase=2), "<=", 0.02, source="Fig. 6") for c in ("alpha0", "alpha30")),
+        Expectation(Value("alpha30", "ke_constraint_settle_time"), "<", Value("alpha0", "ke_constraint_settle_time"),
+                    source="Figs. 7-8"),
+        Expectation(Value("cascaded-1e8", "energy_rmse", phase=1), "<=", 0.05, source="Fig. 9"),
+        Expectation(Value("cascaded-1e4", "energy_rmse", phase=1), ">=", Value("cascaded-1e8", "energy_rmse", phase=1),
+                    factor=2.0, source="Fig. 9"),
     ),
 )
 

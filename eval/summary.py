@@ -13,7 +13,7 @@ import numpy as np
 
 from eval.metrics import METRIC_NAMES
 
-__all__ = ["stats", "summarize", "summary_table", "phase_table", "evaluate_checks", "TABLE_METRICS", "PHASE_METRICS"]
+__all__ = ["PHASE_METRICS", "TABLE_METRICS", "evaluate_expectations", "phase_table", "stats", "summarize", "summary_table"]
 
 BOOTSTRAP_RESAMPLES = 2000
 CONFIDENCE = 0.95
@@ -96,14 +96,14 @@ def phase_table(summary: dict[str, dict[str, Any]], ci: bool = True) -> str:
     return "\n".join(lines)
 
 
-def evaluate_checks(checks, summary: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
+def evaluate_expectations(expectations, summary: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
     """A scenario's expectations with their outcome (not evaluated where a case or value is missing)."""
     out = []
-    for check in checks:
+    for expectation in expectations:
         try:
-            passed, measured = check.test(summary)
+            passed, measured = expectation.evaluate(summary)
         except (KeyError, TypeError, IndexError) as err:
-            out.append({"check": check.description, "passed": None, "measured": f"not evaluated ({err!r})"})
+            out.append({"check": expectation.description, "passed": None, "measured": f"not evaluated ({err!r})"})
             continue
-        out.append({"check": check.description, "passed": bool(passed), "measured": measured})
+        out.append({"check": expectation.description, "passed": passed, "measured": measured})
     return out

@@ -18,7 +18,7 @@ import numpy as np
 __all__ = ["Trajectory", "rollout", "SERIES"]
 
 #: the recorded time series
-SERIES = ("t", "H", "H_d", "x", "q", "qd", "u", "motor_power", "ke_constraint", "ke_nullspace")
+SERIES = ("t", "H", "H_d", "x", "q", "qdot", "u", "motor_power", "ke_constraint", "ke_nullspace")
 
 
 @dataclass
@@ -30,7 +30,7 @@ class Trajectory:
     H_d: np.ndarray
     x: np.ndarray
     q: np.ndarray
-    qd: np.ndarray
+    qdot: np.ndarray
     u: np.ndarray
     motor_power: np.ndarray
     ke_constraint: np.ndarray
@@ -63,21 +63,21 @@ def rollout(env, policy, seed: int | None, record_hz: float = 1000.0, progress=N
         progress: optional callable(steps_done) called every 1000 steps (progress bars).
         reset_options: passed to ``env.reset``.
     """
-    base = env.unwrapped
-    every = max(1, int(round(1.0 / (record_hz * base.control_dt))))
+    plant = env.unwrapped
+    every = max(1, int(round(1.0 / (record_hz * plant.control_dt))))
     start = time.perf_counter()
     obs, info = env.reset(seed=seed, options=reset_options)
     policy.reset(obs)
-    nullspace = base.task.nullspace
+    nullspace = plant.task.nullspace
     rows: dict[str, list] = {k: [] for k in SERIES}
-    u_prev = np.zeros(base.action_space.shape)
+    u_prev = np.zeros(plant.action_space.shape)
 
     def record(info, u):
-        q, qd = base.link_state()
-        dec = nullspace.evaluate(q, qd, gamma=False)
+        q, qdot = plant.link_state()
+        dec = nullspace.evaluate(q, qdot, gamma=False)
         ke_x, ke_n = dec.kinetic_energy_split()
         for key, value in (("t", info["time"]), ("H", info["H"]), ("H_d", info["H_d"]), ("x", info["x"]),
-                           ("q", q), ("qd", qd), ("u", u), ("motor_power", info["motor_power"]), ("ke_constraint", ke_x),
+                           ("q", q), ("qdot", qdot), ("u", u), ("motor_power", info["motor_power"]), ("ke_constraint", ke_x),
                            ("ke_nullspace", ke_n)):
             rows[key].append(value)
 
@@ -92,7 +92,7 @@ def rollout(env, policy, seed: int | None, record_hz: float = 1000.0, progress=N
         if "H" not in info:  # diverged: the step carries no task terms
             reason = info.get("truncation_reason")
             break
-        u = base.data.ctrl.copy()  # the applied (clipped) torques
+        u = plant.data.ctrl.copy()  # the applied (clipped) torques
         step_dt, t_prev = info["time"] - t_prev, info["time"]  # > dt with an action repeat
         sq += float(u @ u) * step_dt
         work += max(0.0, info["motor_power"]) * step_dt
@@ -109,5 +109,5 @@ def rollout(env, policy, seed: int | None, record_hz: float = 1000.0, progress=N
     arrays = {k: np.asarray(v, dtype=float) for k, v in rows.items()}
     return Trajectory(**arrays, torque_sq_integral=sq, motor_work_pos=work, peak_torque=peak, steps=steps,
                       total_reward=total_reward,
-                      episode_seconds=base.config.episode_seconds, truncation_reason=reason,
-                      wall_seconds=time.perf_counter() - start, schedule=base.task.schedule.as_list())
+                      episode_seconds=plant.config.episode_seconds, truncation_reason=reason,
+                      wall_seconds=time.perf_counter() - start, schedule=plant.task.schedule.as_list())

@@ -119,8 +119,6 @@ class LimitCycleEnv(MujocoEnv):
     #: names of the link joints in the MJCF file, in order
     link_joints: ClassVar[tuple[str, ...]]
     default_camera_config: ClassVar[dict[str, Any]] = {}
-    #: configuration fields that define the link dynamics and the task (see ``task_signature``)
-    task_fields: ClassVar[tuple[str, ...]] = ()
 
     def __init__(self, render_mode: str | None = None, width: int = 480, height: int = 480, **kwargs: Any):
         self.config = self.config_class.from_kwargs(self.env_id, kwargs)
@@ -217,14 +215,6 @@ class LimitCycleEnv(MujocoEnv):
     def time(self) -> float:
         """Simulated time since reset [s]."""
         return float(self.data.time)
-
-    def task_signature(self) -> tuple:
-        """Hashable summary of everything that defines the link dynamics and the task
-        (for caching reference orbits)."""
-        def frozen(value):
-            return tuple(np.asarray(value, dtype=float).ravel().tolist()) if value is not None else None
-
-        return tuple((name, frozen(getattr(self.config, name))) for name in self.task_fields)
 
     def link_state(self) -> tuple[np.ndarray, np.ndarray]:
         """(q, q̇) of the link joints."""

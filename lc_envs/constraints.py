@@ -33,7 +33,7 @@ class Constraint(ABC):
         """(x(q), J(q))."""
 
     @abstractmethod
-    def evaluate(self, model: RigidBodyModel, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def evaluate(self, model: RigidBodyModel, q: np.ndarray, qdot: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(x(q), J(q), J̇(q, q̇)); J̇ q̇ is the velocity-product part of ẍ."""
 
     def value(self, model: RigidBodyModel, q: np.ndarray) -> np.ndarray:
@@ -71,8 +71,8 @@ class EndEffectorHeightOrientation(Constraint):
         p, rot, jac = model.frame_jacobian(q, self.frame)
         return self._x(p, rot), jac[2::2]  # rows z and ω_y
 
-    def evaluate(self, model, q, qd):
-        p, rot, jac, jac_dot = model.frame_kinematics(q, qd, self.frame)
+    def evaluate(self, model, q, qdot):
+        p, rot, jac, jac_dot = model.frame_kinematics(q, qdot, self.frame)
         return self._x(p, rot), jac[2::2], jac_dot[2::2]  # rows z and ω_y
 
 
@@ -107,7 +107,7 @@ class JointCoupling(Constraint):
     def value_jacobian(self, model, q):
         return self.A @ (q - self.q_d), self.A
 
-    def evaluate(self, model, q, qd):
+    def evaluate(self, model, q, qdot):
         return self.A @ (q - self.q_d), self.A, self._jac_dot
 
 

@@ -102,9 +102,9 @@ class RigidBodyModel:
         """M(q)⁻¹ [1/(kg m^2)], symmetric."""
         return self._full(pin.computeMinverse(self.model, self.data, q))
 
-    def coriolis_matrix(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+    def coriolis_matrix(self, q: np.ndarray, qdot: np.ndarray) -> np.ndarray:
         """Coriolis matrix C(q, q̇) with Ṁ = C + Cᵀ [kg m^2/s]."""
-        return pin.computeCoriolisMatrix(self.model, self.data, q, qd).copy()
+        return pin.computeCoriolisMatrix(self.model, self.data, q, qdot).copy()
 
     def gravity(self, q: np.ndarray) -> np.ndarray:
         """Gravity torque g(q) = ∇U_g(q) [N m]."""
@@ -118,19 +118,19 @@ class RigidBodyModel:
         """Gravitational potential U_g(q) [J], zero when every centre of mass is at z = 0."""
         return float(pin.computePotentialEnergy(self.model, self.data, q))
 
-    def kinetic_energy(self, q: np.ndarray, qd: np.ndarray) -> float:
+    def kinetic_energy(self, q: np.ndarray, qdot: np.ndarray) -> float:
         """½ q̇ᵀ M(q) q̇ [J]."""
-        return float(pin.computeKineticEnergy(self.model, self.data, q, qd))
+        return float(pin.computeKineticEnergy(self.model, self.data, q, qdot))
 
-    def forward_dynamics(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray) -> np.ndarray:
+    def forward_dynamics(self, q: np.ndarray, qdot: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """q̈ = M⁻¹(τ − C q̇ − g) [rad/s^2] (articulated-body algorithm)."""
-        return pin.aba(self.model, self.data, q, qd, tau).copy()
+        return pin.aba(self.model, self.data, q, qdot, tau).copy()
 
     def forward_dynamics_derivatives(
-        self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray
+        self, q: np.ndarray, qdot: np.ndarray, tau: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(∂q̈/∂q, ∂q̈/∂q̇, M⁻¹) of the forward dynamics at (q, q̇, τ)."""
-        pin.computeABADerivatives(self.model, self.data, q, qd, tau)
+        pin.computeABADerivatives(self.model, self.data, q, qdot, tau)
         return self.data.ddq_dq.copy(), self.data.ddq_dv.copy(), self._full(self.data.Minv)
 
     # --- kinematics -----------------------------------------------------------------------
@@ -150,14 +150,14 @@ class RigidBodyModel:
         return placement.translation.copy(), placement.rotation.copy(), jac
 
     def frame_kinematics(
-        self, q: np.ndarray, qd: np.ndarray, frame: int
+        self, q: np.ndarray, qdot: np.ndarray, frame: int
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Position, rotation, 6 x n Jacobian and its time derivative of a frame.
 
         Jacobians are LOCAL_WORLD_ALIGNED: [linear velocity of the frame origin; angular
         velocity], both in world coordinates.
         """
-        pin.computeJointJacobiansTimeVariation(self.model, self.data, q, qd)
+        pin.computeJointJacobiansTimeVariation(self.model, self.data, q, qdot)
         pin.updateFramePlacements(self.model, self.data)
         placement = self.data.oMf[frame]
         jac = pin.getFrameJacobian(self.model, self.data, frame, _LWA)

@@ -39,6 +39,7 @@ import scipy.optimize
 from lc_envs.base_env import EnvConfig, LimitCycleEnv
 from lc_envs.constrained_minimum import ConstrainedMinimizer
 from lc_envs.constraints import EndEffectorHeightOrientation, project_to_submanifold
+from lc_envs.registration import ELASTIC_ARM
 from lc_envs.potentials import ElasticPotential
 from lc_envs.tasks import LimitCycleTask
 from lc_envs.validation import as_scalar, as_vector
@@ -98,13 +99,11 @@ class ElasticArmConfig(EnvConfig):
 class ElasticArmEnv(LimitCycleEnv):
     """Paper E's elastic-joint arm with the limit-cycle task. See the module docstring."""
 
-    env_id = "lc_envs/ElasticArm-v0"
+    env_id = ELASTIC_ARM
     xml_file = "elastic_arm.xml"
     config_class = ElasticArmConfig
     link_joints = ("q1", "q2", "q3")
     rotor_joints = ("theta1", "theta2", "theta3")
-    task_fields = ("link_mass", "link_inertia", "stiffness", "constraint_height", "constraint_orientation", "q_star",
-                   "eta_d")
     default_camera_config: ClassVar[dict] = {"distance": 2.8, "elevation": -5.0, "azimuth": 90.0,
                                              "lookat": np.array([0.0, 0.0, 0.6])}
 
@@ -138,10 +137,10 @@ class ElasticArmEnv(LimitCycleEnv):
                                        for j in self.rotor_joints])
 
     def physical_energy(self) -> float:
-        q, qd = self.link_state()
+        q, qdot = self.link_state()
         theta, theta_dot = self.data.qpos[self.rotor_qpos], self.data.qvel[self.rotor_dofs]
         spring = theta - q
-        return (self.dynamics.kinetic_energy(q, qd) + self.dynamics.potential_energy(q)
+        return (self.dynamics.kinetic_energy(q, qdot) + self.dynamics.potential_energy(q)
                 + 0.5 * float(theta_dot @ (self.motor_inertia * theta_dot)) + 0.5 * float(spring @ (self.stiffness * spring)))
 
     def motor_velocity(self) -> np.ndarray:
@@ -204,7 +203,7 @@ class ElasticArmEnv(LimitCycleEnv):
 
     def _initial_state(self, name: str) -> tuple[np.ndarray, np.ndarray]:
         qpos, qvel = np.zeros(self.model.nq), np.zeros(self.model.nv)
-        q_star = self.task.q_min
+        q_star = self.task.q_bar
         if name == "paper":
             q = q_star + PAPER_START_OFFSET
             theta = self.held_motor_position(q)

@@ -37,6 +37,7 @@ import numpy as np
 from lc_envs.base_env import EnvConfig, LimitCycleEnv
 from lc_envs.constraints import JointCoupling
 from lc_envs.nullspace import nullspace_base
+from lc_envs.registration import FRICTION_ARM
 from lc_envs.potentials import QuadraticPotential
 from lc_envs.tasks import LimitCycleTask
 from lc_envs.validation import as_scalar, as_vector
@@ -92,11 +93,10 @@ class FrictionArmConfig(EnvConfig):
 class FrictionArmEnv(LimitCycleEnv):
     """Paper F's friction-compensation task on a TORO-inspired arm. See the module docstring."""
 
-    env_id = "lc_envs/FrictionArm-v0"
+    env_id = FRICTION_ARM
     xml_file = "friction_arm.xml"
     config_class = FrictionArmConfig
     link_joints = ("q1", "q2", "q3", "q4", "q5", "q6")
-    task_fields = ("mass_scale", "q_d", "coupling", "k_n")
     default_camera_config: ClassVar[dict] = {"distance": 2.2, "elevation": -10.0, "azimuth": 125.0,
                                              "lookat": np.array([0.1, -0.2, 1.0])}
     _obs_slices: ClassVar[dict[str, slice]] = {"q": slice(0, 6), "qdot": slice(6, 12), "H_d": slice(12, 13)}
@@ -128,8 +128,8 @@ class FrictionArmEnv(LimitCycleEnv):
         return -np.concatenate([self.viscous_friction, self.coulomb_friction])
 
     def physical_energy(self) -> float:
-        q, qd = self.link_state()
-        return self.dynamics.kinetic_energy(q, qd) + self.dynamics.potential_energy(q)
+        q, qdot = self.link_state()
+        return self.dynamics.kinetic_energy(q, qdot) + self.dynamics.potential_energy(q)
 
     def motor_velocity(self) -> np.ndarray:
         return self.data.qvel[self.link_dofs]

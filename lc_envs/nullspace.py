@@ -96,12 +96,12 @@ _SIGNS = _ByDimension(lambda n: (-1.0) ** np.arange(n))
 class NullspaceDecomposition:
     """The terms of the decomposition at one state (q, q̇).
 
-    Always present: q, qd, M, M_inv, x, J, J_dot, Z, N, J_pinv (J^{+M}), Lambda_x, Lambda_n,
+    Always present: q, qdot, M, M_inv, x, J, J_dot, Z, N, J_pinv (J^{+M}), Lambda_x, Lambda_n,
     xdot, v. With ``gamma``: C and Gamma_xn; Z_dot, N_dot, Gamma_x and Gamma_n are computed
     on first access (each controller needs a different subset of them).
     """
 
-    __slots__ = ("q", "qd", "M", "M_inv", "x", "J", "J_dot", "Z", "N", "J_pinv", "Lambda_x", "Lambda_n",
+    __slots__ = ("q", "qdot", "M", "M_inv", "x", "J", "J_dot", "Z", "N", "J_pinv", "Lambda_x", "Lambda_n",
                  "xdot", "v", "C", "Gamma_xn", "_a", "_z_dot", "_n_dot", "_gamma_x", "_gamma_n")
 
     def __init__(self, **terms):
@@ -193,22 +193,22 @@ class NullspaceTerms:
         z = self._z_constant if self._z_constant is not None else nullspace_base(jac)[0]
         return m, x, jac, z, m @ z
 
-    def velocities(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    def velocities(self, q: np.ndarray, qdot: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
         """(M, x, ẋ, v) only: what the task's energy and the environment's ``info`` need."""
         m, x, jac, z, mz = self._mass_and_base(q)
-        return m, x, jac @ qd, float(mz @ qd) / float(z @ mz)
+        return m, x, jac @ qdot, float(mz @ qdot) / float(z @ mz)
 
     def projector(self, q: np.ndarray) -> np.ndarray:
         """N(q) = Λn⁻¹ Z M, the dynamically consistent nullspace projector (n,)."""
         _, _, _, z, mz = self._mass_and_base(q)
         return mz / float(z @ mz)
 
-    def evaluate(self, q: np.ndarray, qd: np.ndarray, gamma: bool = True) -> NullspaceDecomposition:
+    def evaluate(self, q: np.ndarray, qdot: np.ndarray, gamma: bool = True) -> NullspaceDecomposition:
         """Decompose at (q, q̇); with ``gamma`` also C and the Γ blocks (some on first access)."""
         model = self.model
         m = model.mass_matrix(q)
         m_inv = model.mass_matrix_inverse(q)
-        x, jac, jac_dot = self.constraint.evaluate(model, q, qd)
+        x, jac, jac_dot = self.constraint.evaluate(model, q, qdot)
         z = self._z_constant if self._z_constant is not None else nullspace_base(jac)[0]
         mz = m @ z
         lambda_n = float(z @ mz)
@@ -216,12 +216,12 @@ class NullspaceTerms:
         j_minv = jac @ m_inv
         lambda_x = _inverse(j_minv @ jac.T)
         j_pinv = j_minv.T @ lambda_x
-        terms = dict(q=q, qd=qd, M=m, M_inv=m_inv, x=x, J=jac, J_dot=jac_dot, Z=z, N=n_row, J_pinv=j_pinv,
-                     Lambda_x=lambda_x, Lambda_n=lambda_n, xdot=jac @ qd, v=float(n_row @ qd))
+        terms = dict(q=q, qdot=qdot, M=m, M_inv=m_inv, x=x, J=jac, J_dot=jac_dot, Z=z, N=n_row, J_pinv=j_pinv,
+                     Lambda_x=lambda_x, Lambda_n=lambda_n, xdot=jac @ qdot, v=float(n_row @ qdot))
         if self._z_constant is not None:
             terms["_z_dot"] = self._z_dot_zero
         if gamma:
-            c = model.coriolis_matrix(q, qd)
+            c = model.coriolis_matrix(q, qdot)
             a = lambda_x @ (j_minv @ c - jac_dot)
             terms.update(C=c, _a=a, Gamma_xn=a @ z)
         return NullspaceDecomposition(**terms)

@@ -12,6 +12,10 @@ q̄). On the limit cycle H = H_d and x = ẋ = 0: the orbit L_d of both papers.
   gravity and spring potential, q̄ = q̄_x(η_d) = q*. On Paper E's limit cycle η = η_d
   (Theorem 1), so this is E(14) there; it is also the energy the cascaded design regulates.
   It depends on the link state only, so every controller is measured by the same function.
+
+:func:`energy` is the one place where H is computed: the environments' ``info``, the
+controllers (on their own, possibly perturbed, model) and Paper E's E(14) with a moving η
+all call it.
 """
 
 from __future__ import annotations
@@ -24,9 +28,22 @@ from lc_envs.constrained_minimum import ConstrainedMinimizer
 from lc_envs.constraints import Constraint
 from lc_envs.dynamics import RigidBodyModel
 from lc_envs.nullspace import NullspaceTerms
+from lc_envs.orbit import ReferenceOrbit, integrate_reference_orbit
 from lc_envs.schedule import EnergySchedule
 
-__all__ = ["LimitCycleTask", "TaskTerms"]
+__all__ = ["LimitCycleTask", "TaskTerms", "energy"]
+
+
+def energy(mass_matrix: np.ndarray, qdot: np.ndarray, potential: float, potential_min: float) -> float:
+    """H = ½ q̇ᵀ M q̇ + U(q) − U(q̄) [J], Paper E (14), Paper F (14).
+
+    Args:
+        mass_matrix: M(q) [kg m²].
+        qdot: q̇ [rad/s].
+        potential: U(q) [J].
+        potential_min: U(q̄) [J], the potential at its constrained minimum.
+    """
+    return 0.5 * float(qdot @ mass_matrix @ qdot) + potential - potential_min
 
 
 @dataclass(slots=True)
@@ -50,42 +67,53 @@ class LimitCycleTask:
     Args:
         model: rigid-body model of the link side (the plant's nominal model).
         constraint: x(q).
-        potential: U(q) with ``value``, ``gradient`` and ``hessian``.
-        q_min: the constrained minimum q̄ of U (checked: x(q̄) = 0 and n(q̄) = 0).
+        potential: U(q) with ``value``, ``gradient``, ``hessian`` and ``for_model``.
+        q_bar: the constrained minimum q̄ of U (checked: x(q̄) = 0).
         schedule: H_d(t).
     """
 
-    def __init__(self, model: RigidBodyModel, constraint: Constraint, potential, q_min: np.ndarray,
+    def __init__(self, model: RigidBodyModel, constraint: Constraint, potential, q_bar: np.ndarray,
                  schedule: EnergySchedule):
         self.model = model
         self.constraint = constraint
         self.potential = potential
-        self.q_min = np.array(q_min, dtype=float)
+        self.q_bar = np.array(q_bar, dtype=float)
         self.schedule = schedule
         self.nullspace = NullspaceTerms(model, constraint)
-        self.U_min = potential.value(self.q_min)
-        x = constraint.value(model, self.q_min)
+        self.U_min = potential.value(self.q_bar)
+        self._orbits: dict[float, ReferenceOrbit] = {}
+        x = constraint.value(model, self.q_bar)
         if np.linalg.norm(x) > 1e-8:
-            raise ValueError(f"the potential's minimum q̄={self.q_min.tolist()} is off the submanifold: x={x.tolist()}")
+            raise ValueError(f"the potential's minimum q̄={self.q_bar.tolist()} is off the submanifold: x={x.tolist()}")
 
-    def on_model(self, model: RigidBodyModel) -> tuple[object, np.ndarray, float]:
-        """The potential, its constrained minimum q̄ and U(q̄) as another model sees them.
+    def for_model(self, model: RigidBodyModel) -> LimitCycleTask:
+        """The same task as another (e.g. a controller's perturbed) model sees it.
 
-        A controller with a perturbed model computes its energy with its own gravity (Paper E)
-        and its own constrained minimum; for a model-free potential (Paper F) nothing changes.
+        The potential is re-read through the model (Paper E's gravity potential depends on
+        it, Paper F's does not) and its constrained minimum solved again on that model.
         """
         if model is self.model:
-            return self.potential, self.q_min, self.U_min
+            return self
         potential = self.potential.for_model(model)
-        q_min = ConstrainedMinimizer(model, self.constraint).solve(potential, self.q_min)
-        return potential, q_min, potential.value(q_min)
+        q_bar = ConstrainedMinimizer(model, self.constraint).solve(potential, self.q_bar)
+        return LimitCycleTask(model, self.constraint, potential, q_bar, self.schedule)
 
     def potential_energy(self, q: np.ndarray) -> float:
         """U(q) − U(q̄) [J]."""
         return self.potential.value(q) - self.U_min
 
-    def terms(self, q: np.ndarray, qd: np.ndarray, t: float) -> TaskTerms:
+    def energy(self, q: np.ndarray, qdot: np.ndarray, mass_matrix: np.ndarray) -> float:
+        """H(q, q̇) [J] with M(q) given (callers have it from their decomposition)."""
+        return energy(mass_matrix, qdot, self.potential.value(q), self.U_min)
+
+    def terms(self, q: np.ndarray, qdot: np.ndarray, t: float) -> TaskTerms:
         """H, H_d(t), x, ẋ and v at (q, q̇) and time t [s]."""
-        m, x, xdot, v = self.nullspace.velocities(q, qd)
-        h = 0.5 * float(qd @ m @ qd) + self.potential_energy(q)
-        return TaskTerms(H=h, H_d=self.schedule(t), x=x, xdot=xdot, v=v)
+        m, x, xdot, v = self.nullspace.velocities(q, qdot)
+        return TaskTerms(H=self.energy(q, qdot, m), H_d=self.schedule(t), x=x, xdot=xdot, v=v)
+
+    def reference_orbit(self, H_d: float) -> ReferenceOrbit:
+        """The desired orbit L_d at energy H_d [J] (:mod:`lc_envs.orbit`), computed once per task."""
+        key = float(H_d)
+        if key not in self._orbits:
+            self._orbits[key] = integrate_reference_orbit(self, key)
+        return self._orbits[key]

@@ -6,9 +6,9 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-import lc_envs  # noqa: F401  (registers the environments)
+from lc_envs import PLANT_IDS
 
-ENV_IDS = ["lc_envs/ElasticArm-v0", "lc_envs/FrictionArm-v0"]
+ENV_IDS = list(PLANT_IDS)
 
 
 @pytest.fixture(params=ENV_IDS, ids=["elastic", "friction"])
@@ -30,6 +30,6 @@ def rng() -> np.random.Generator:
 
 def random_link_states(env, rng: np.random.Generator, count: int, spread: float = 0.4):
     """(q, q̇) pairs near the task's equilibrium."""
-    q0 = env.task.q_min
+    q0 = env.task.q_bar
     for _ in range(count):
         yield q0 + spread * rng.standard_normal(len(q0)), rng.standard_normal(len(q0))

@@ -59,10 +59,10 @@ def test_lc_eval_help():
 
 
 def test_lc_train_help_and_errors(tmp_path):
-    proc = _run("baselines.train_cli", "--help")
+    proc = _run("train.cli", "--help")
     assert proc.returncode == 0 and "--timesteps" in proc.stdout and "--base" in proc.stdout
-    proc = _run("baselines.train_cli", "--env", "lc_envs/Nope-v0", "--timesteps", "10", "--out", str(tmp_path))
+    proc = _run("train.cli", "--env", "lc_envs/Nope-v0", "--timesteps", "10", "--out", str(tmp_path))
     assert proc.returncode == 2 and "no residual environment" in proc.stderr
-    proc = _run("baselines.train_cli", "--env", "lc_envs/FrictionArm-v0", "--timesteps", "10", "--out", str(tmp_path),
+    proc = _run("train.cli", "--env", "lc_envs/FrictionArm-v0", "--timesteps", "10", "--out", str(tmp_path),
                 "--env-kwargs", '{"scale": -1}')
     assert proc.returncode == 2 and "scale" in proc.stderr

@@ -25,7 +25,7 @@ def _along(env, q, s):
 
 def test_default_equilibrium_is_the_constrained_minimum(elastic):
     task = elastic.task
-    q_star = task.q_min
+    q_star = task.q_bar
     np.testing.assert_allclose(task.constraint.value(elastic.dynamics, q_star), 0.0, atol=1e-12)
     np.testing.assert_allclose(q_star, [np.pi / 3, -2 * np.pi / 3, np.pi / 3], atol=1e-10)
     # η_d = q* + K⁻¹ g(q*): ∇U(η_d, q*) = 0, the unconstrained minimum too
@@ -37,7 +37,7 @@ def test_qbar_x_solves_x_and_n_and_minimizes(elastic, shift):
     env = elastic
     potential = ElasticPotential(env.dynamics, env.stiffness, env.eta_d + shift)
     solver = ConstrainedMinimizer(env.dynamics, env.task.constraint)
-    q_bar = solver.solve(potential, env.task.q_min)
+    q_bar = solver.solve(potential, env.task.q_bar)
     residual = solver.residual(potential, q_bar)
     assert np.linalg.norm(residual) <= 1e-10  # x = 0 and n = Z ∇U = 0
     # not stationary unconstrained: the constraint matters for this η
@@ -59,7 +59,7 @@ def test_continuation_fallback_from_a_bad_warm_start(elastic):
     def set_eta(s):
         potential.eta = env.eta_d + s * (target - env.eta_d)
 
-    q_bar = solver.solve(potential, bad_start, continuation=(set_eta, env.task.q_min))
+    q_bar = solver.solve(potential, bad_start, continuation=(set_eta, env.task.q_bar))
     np.testing.assert_array_equal(potential.eta, target)
     assert np.linalg.norm(solver.residual(potential, q_bar)) <= 1e-10
 

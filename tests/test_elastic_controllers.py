@@ -37,7 +37,7 @@ def _tracking_error(dt):
     rows, _ = _closed_loop(ctrl, env, 0.4)
     tau = np.array([r["tau_tilde"] for r in rows])
     tau_dot = np.array([r["tau_tilde_dot"] for r in rows])
-    a_cl = np.block([[np.zeros((3, 3)), np.eye(3)], [-ctrl.K_tau, -ctrl.D_tau]])
+    a_cl = np.block([[np.zeros((3, 3)), np.eye(3)], [-np.diag(ctrl.gains.K_tau), -np.diag(ctrl.gains.D_tau)]])
     x0 = np.concatenate([tau[0], tau_dot[0]])
     predicted = np.array([scipy.linalg.expm(a_cl * k * dt) @ x0 for k in range(len(tau))])[:, :3]
     return np.abs(tau - predicted).max(), np.abs(tau).max()
@@ -57,7 +57,7 @@ def _v3_rises(dt):
     env = gym.make(E, episode_seconds=1.0, control_dt=dt, physics_dt=min(dt, 5e-4))
     ctrl = make_controller("elastic-lc", env)
     rows, _ = _closed_loop(ctrl, env, 1.0)
-    v3 = np.array([0.5 * (r["tau_tilde_dot"] @ r["tau_tilde_dot"] + r["tau_tilde"] @ ctrl.K_tau @ r["tau_tilde"])
+    v3 = np.array([0.5 * (r["tau_tilde_dot"] @ r["tau_tilde_dot"] + r["tau_tilde"] @ (ctrl.gains.K_tau * r["tau_tilde"]))
                    for r in rows])
     dv = np.diff(v3)
     return v3, dv[dv > 0].sum()
@@ -90,18 +90,18 @@ def test_derivatives_of_tau_d_match_an_independent_differentiation():
 
     samples, states = [], []
     for _ in range(41):
-        q, qd = env.link_state()
+        q, qdot = env.link_state()
         theta, theta_dot = d.qpos[env.rotor_qpos].copy(), d.qvel[env.rotor_dofs].copy()
         eta = eta_of(d.time)
-        samples.append(ctrl.input_function(q, qd, eta[0]))
-        states.append((q, qd, theta, theta_dot, eta))
+        samples.append(ctrl.input_function(q, qdot, eta[0]))
+        states.append((q, qdot, theta, theta_dot, eta))
         mujoco.mj_step(m, d)
     samples = np.array(samples)
     for k in (10, 20, 30):
-        q, qd, theta, theta_dot, (eta, eta_dot, eta_ddot) = states[k]
-        qdd, qddd = link_acceleration_and_jerk(ctrl.model, ctrl.K, q, qd, theta, theta_dot)
-        _, f_dot, f_ddot = taylor_derivatives(ctrl.input_function, (q, qd, eta), (qd, qdd, eta_dot),
-                                              (qdd, qddd, eta_ddot), ctrl.fd_step)
+        q, qdot, theta, theta_dot, (eta, eta_dot, eta_ddot) = states[k]
+        qdd, qddd = link_acceleration_and_jerk(ctrl.model, ctrl.K, q, qdot, theta, theta_dot)
+        _, f_dot, f_ddot = taylor_derivatives(ctrl.input_function, (q, qdot, eta), (qdot, qdd, eta_dot),
+                                              (qdd, qddd, eta_ddot), ctrl.gains.fd_step)
         s = samples[k - 2: k + 3]
         ref_dot = (s[0] - 8 * s[1] + 8 * s[3] - s[4]) / (12 * h)
         ref_ddot = (-s[0] + 16 * s[1] - 30 * s[2] + 16 * s[3] - s[4]) / (12 * h * h)
@@ -116,9 +116,9 @@ def test_link_jerk_matches_the_plant():
     m, d = env.model, env.data
     acc = []
     for _ in range(3):
-        q, qd = env.link_state()
+        q, qdot = env.link_state()
         theta, theta_dot = d.qpos[env.rotor_qpos].copy(), d.qvel[env.rotor_dofs].copy()
-        acc.append(link_acceleration_and_jerk(ctrl.model, ctrl.K, q, qd, theta, theta_dot))
+        acc.append(link_acceleration_and_jerk(ctrl.model, ctrl.K, q, qdot, theta, theta_dot))
         mujoco.mj_forward(m, d)
         np.testing.assert_allclose(acc[-1][0], d.qacc[env.link_dofs], atol=1e-8)
         mujoco.mj_step(m, d)
@@ -130,11 +130,11 @@ def test_alpha_terms_are_power_conserving(rng):
     env = gym.make(E)
     ctrl = make_controller("elastic-lc", env, alpha=30.0)
     for _ in range(20):
-        q = env.unwrapped.task.q_min + 0.3 * rng.standard_normal(3)
-        qd = rng.standard_normal(3)
-        tau_alpha = ctrl.alpha_torque(q, qd)
+        q = env.unwrapped.task.q_bar + 0.3 * rng.standard_normal(3)
+        qdot = rng.standard_normal(3)
+        tau_alpha = ctrl.alpha_torque(q, qdot)
         assert np.abs(tau_alpha).max() > 1e-3
-        assert abs(tau_alpha @ qd) < 1e-12 * np.abs(tau_alpha).max() * np.abs(qd).max() * 10
+        assert abs(tau_alpha @ qdot) < 1e-12 * np.abs(tau_alpha).max() * np.abs(qdot).max() * 10
 
 
 def test_energy_is_regulated_and_the_constraint_holds():

@@ -22,9 +22,9 @@ def test_observation_layout(env):
     assert obs.shape == env.observation_space.shape and obs.dtype == np.float64
     slices = env.obs_slices
     assert obs[slices["H_d"]][0] == info["H_d"]
-    q, qd = env.link_state()
+    q, qdot = env.link_state()
     np.testing.assert_array_equal(obs[slices["q"]], q)
-    np.testing.assert_array_equal(obs[slices["qdot"]], qd)
+    np.testing.assert_array_equal(obs[slices["qdot"]], qdot)
     covered = sorted(i for s in slices.values() for i in range(s.start, s.stop))
     assert covered == list(range(obs.shape[0]))
 
@@ -110,7 +110,7 @@ def test_plant_overrides_reach_mujoco_and_pinocchio():
     np.testing.assert_allclose(env.model.tendon_stiffness, 300.0)
     np.testing.assert_allclose(env.stiffness, 300.0)
     np.testing.assert_allclose(env.motor_inertia, 0.5)
-    np.testing.assert_allclose(env.eta_d, env.task.q_min + env.dynamics.gravity(env.task.q_min) / 300.0)
+    np.testing.assert_allclose(env.eta_d, env.task.q_bar + env.dynamics.gravity(env.task.q_bar) / 300.0)
     f = gym.make("lc_envs/FrictionArm-v0", mass_scale=1.5, viscous_friction=0.0, coulomb_friction=[1, 2, 3, 4, 5, 6]).unwrapped
     np.testing.assert_allclose(f.model.dof_damping, 0.0)
     np.testing.assert_allclose(f.model.dof_frictionloss, [1, 2, 3, 4, 5, 6])
@@ -121,14 +121,14 @@ def test_plant_overrides_reach_mujoco_and_pinocchio():
 
 def test_task_overrides():
     e = gym.make("lc_envs/ElasticArm-v0", constraint_height=0.7).unwrapped
-    np.testing.assert_allclose(e.task.constraint.value(e.dynamics, e.task.q_min), 0.0, atol=1e-12)
-    p, _ = e.dynamics.frame_pose(e.task.q_min, e.task.constraint.frame)
+    np.testing.assert_allclose(e.task.constraint.value(e.dynamics, e.task.q_bar), 0.0, atol=1e-12)
+    p, _ = e.dynamics.frame_pose(e.task.q_bar, e.task.constraint.frame)
     assert p[2] == pytest.approx(0.7) and p[0] == pytest.approx(0.0, abs=1e-9)
     shifted = e.eta_d + np.array([0.05, 0.0, -0.05])
     e2 = gym.make("lc_envs/ElasticArm-v0", constraint_height=0.7, eta_d=shifted).unwrapped
     np.testing.assert_array_equal(e2.eta_d, shifted)
-    np.testing.assert_allclose(e2.task.potential.gradient(e2.task.q_min) @ e2.task.nullspace.evaluate(
-        e2.task.q_min, np.zeros(3), gamma=False).Z, 0.0, atol=1e-9)
+    np.testing.assert_allclose(e2.task.potential.gradient(e2.task.q_bar) @ e2.task.nullspace.evaluate(
+        e2.task.q_bar, np.zeros(3), gamma=False).Z, 0.0, atol=1e-9)
     f = gym.make("lc_envs/FrictionArm-v0", coupling=3.0, k_n=20.0, q_d=[0.1, -0.2, 0, -1.0, 0, 0]).unwrapped
     x = f.task.constraint.value(f.dynamics, np.array([0.2, -0.2, 0, -0.7, 0, 0]))
     np.testing.assert_allclose(x, [0, 0, 0, 0, 0], atol=1e-12)  # elbow moved 3x the shoulder
@@ -137,8 +137,8 @@ def test_task_overrides():
 
 def test_reset_options(env):
     obs, _ = env.reset(seed=0, options={"initial_state": "equilibrium"})
-    np.testing.assert_allclose(obs[env.obs_slices["q"]], env.task.q_min)
-    q = env.task.q_min + 0.01
+    np.testing.assert_allclose(obs[env.obs_slices["q"]], env.task.q_bar)
+    q = env.task.q_bar + 0.01
     obs, _ = env.reset(options={"q": q, "qdot": np.ones(len(q))})
     np.testing.assert_allclose(obs[env.obs_slices["q"]], q)
     np.testing.assert_allclose(obs[env.obs_slices["qdot"]], 1.0)
@@ -163,8 +163,8 @@ def test_joint_impulse_changes_velocity_by_minv_p(env):
     pushed.reset(seed=0, options={"initial_state": "equilibrium"})
     q, _ = pushed.link_state()
     pushed.pushes.apply_due(pushed.model, pushed.data)
-    _, qd = pushed.link_state()
-    np.testing.assert_allclose(pushed.dynamics.mass_matrix(q) @ qd, impulse, atol=1e-10)
+    _, qdot = pushed.link_state()
+    np.testing.assert_allclose(pushed.dynamics.mass_matrix(q) @ qdot, impulse, atol=1e-10)
 
 
 def test_cartesian_push_during_an_episode():

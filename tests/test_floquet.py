@@ -8,7 +8,6 @@ import pytest
 
 from baselines import make_controller
 from eval.floquet import closed_loop_floquet, return_map_jacobian
-from eval.orbit import reference_orbit
 
 
 def _mass_spring(m, k, k_h, h_d, dt):
@@ -16,9 +15,9 @@ def _mass_spring(m, k, k_h, h_d, dt):
     state = {"x": np.zeros(2)}
 
     def f(x):
-        q, qd = x
-        h = 0.5 * (m * qd * qd + k * q * q)
-        return np.array([qd, -(k_h * (h - h_d) * qd + k * q) / m])
+        q, qdot = x
+        h = 0.5 * (m * qdot * qdot + k * q * q)
+        return np.array([qdot, -(k_h * (h - h_d) * qdot + k * q) / m])
 
     def set_state(x):
         state["x"] = np.array(x, dtype=float)
@@ -57,10 +56,10 @@ def test_rigid_law_energy_multiplier_on_the_frictionless_arm():
                    control_dt=5e-4, physics_dt=5e-4)
     ctrl = make_controller("rigid-lc", env)
     result = closed_loop_floquet(env, ctrl, settle_seconds=6.0)
-    orbit = reference_orbit(env, 0.2)
-    v = orbit.qd @ orbit.direction  # q̇ = Zᵀ v with ‖Z‖ = 1; Z varies not for this constant-J constraint
+    orbit = env.unwrapped.task.reference_orbit(0.2)
+    v = orbit.qdot @ orbit.direction  # q̇ = Zᵀ v with ‖Z‖ = 1; Z varies not for this constant-J constraint
     integral = np.trapezoid(v**2, np.linspace(0, orbit.period, len(v)))
-    expected = np.exp(-ctrl.K_H * integral)
+    expected = np.exp(-ctrl.gains.K_H * integral)
     assert np.min(np.abs(np.abs(result.multipliers) - expected)) < 0.02 * expected
     assert result.max_magnitude < 1.0
     assert result.period == pytest.approx(orbit.period, rel=0.02)

@@ -16,8 +16,8 @@ F = "lc_envs/FrictionArm-v0"
 
 def _on_submanifold(env, s=0.1):
     base = env.unwrapped
-    z = base.task.nullspace.evaluate(base.task.q_min, np.zeros(6)).Z
-    return {"q": base.task.q_min + s * z, "qdot": np.zeros(6)}
+    z = base.task.nullspace.evaluate(base.task.q_bar, np.zeros(6)).Z
+    return {"q": base.task.q_bar + s * z, "qdot": np.zeros(6)}
 
 
 def _run(env, ctrl, options=None, seconds=None):
@@ -34,7 +34,7 @@ def _run(env, ctrl, options=None, seconds=None):
         if "pi_hat" in d:  # friction-lc
             h_tilde = d["H"] - obs[-1]
             e = pi - d["pi_hat"]
-            v_n, s_tilde = 0.5 * (h_tilde**2 + e @ (e / ctrl.P)), np.abs(d["s_tilde"]).max()
+            v_n, s_tilde = 0.5 * (h_tilde**2 + e @ (e / ctrl.gains.P)), np.abs(d["s_tilde"]).max()
         else:
             v_n = s_tilde = None
         obs, _, _, truncated, info = env.step(u)
@@ -73,10 +73,8 @@ def test_flipped_adaptation_sign_makes_vn_grow():
             self.pi_hat = 2.0 * before - self.pi_hat  # π̂̇ = −P Yᵀ Zᵀ H̃ v
             return tau
 
-    from baselines.gains import DEFAULT_GAINS
-
     env = gym.make(F, coulomb_friction=0.0, episode_seconds=6.0)
-    ctrl = Flipped(env, **DEFAULT_GAINS[(F, "friction-lc")])
+    ctrl = Flipped(env)
     v = np.array([r[0] for r in _run(env, ctrl, _on_submanifold(env))])
     assert v[-1] > 1.5 * v[0]
 

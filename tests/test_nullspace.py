@@ -10,8 +10,8 @@ from tests.conftest import random_link_states
 
 def test_decomposition_identities(env, rng):
     n = len(env.link_dofs)
-    for q, qd in random_link_states(env, rng, 10, spread=0.2):
-        d = env.task.nullspace.evaluate(q, qd)
+    for q, qdot in random_link_states(env, rng, 10, spread=0.2):
+        d = env.task.nullspace.evaluate(q, qdot)
         np.testing.assert_allclose(d.J @ d.Z, 0.0, atol=1e-12)  # J Zᵀ = 0
         np.testing.assert_allclose(d.J @ d.M_inv @ d.N, 0.0, atol=1e-10)  # dynamically consistent
         np.testing.assert_allclose(d.J_N @ d.J_N_inv, np.eye(n), atol=1e-10)
@@ -20,15 +20,15 @@ def test_decomposition_identities(env, rng):
         lam = d.J_N_inv.T @ d.M @ d.J_N_inv
         np.testing.assert_allclose(lam, d.Lambda, atol=1e-10)
         # q̇ = J^{+M} ẋ + Zᵀ v, and the kinetic energy splits
-        np.testing.assert_allclose(d.J_pinv @ d.xdot + d.Z * d.v, qd, atol=1e-10)
+        np.testing.assert_allclose(d.J_pinv @ d.xdot + d.Z * d.v, qdot, atol=1e-10)
         ke_x, ke_n = d.kinetic_energy_split()
-        np.testing.assert_allclose(ke_x + ke_n, 0.5 * qd @ d.M @ qd, rtol=1e-10)
+        np.testing.assert_allclose(ke_x + ke_n, 0.5 * qdot @ d.M @ qdot, rtol=1e-10)
 
 
 def test_gamma_blocks_from_the_general_transformation(env, rng):
     """Γ = J_N⁻ᵀ (C − M J_N⁻¹ J̇_N) J_N⁻¹ has Γnx = −Γxnᵀ and the paper's other blocks."""
-    for q, qd in random_link_states(env, rng, 10, spread=0.2):
-        d = env.task.nullspace.evaluate(q, qd)
+    for q, qdot in random_link_states(env, rng, 10, spread=0.2):
+        d = env.task.nullspace.evaluate(q, qdot)
         jn_dot = np.vstack([d.J_dot, d.N_dot])
         gamma = d.J_N_inv.T @ (d.C - d.M @ d.J_N_inv @ jn_dot) @ d.J_N_inv
         np.testing.assert_allclose(gamma, d.Gamma, atol=1e-9)
@@ -37,12 +37,12 @@ def test_gamma_blocks_from_the_general_transformation(env, rng):
 
 def test_transformed_dynamics_reproduce_joint_dynamics(env, rng):
     """Λ [ẍ; v̇] + Γ [ẋ; v] = J_N⁻ᵀ (τ − g) for the q̈ of M q̈ + C q̇ + g = τ."""
-    for q, qd in random_link_states(env, rng, 5, spread=0.2):
-        d = env.task.nullspace.evaluate(q, qd)
+    for q, qdot in random_link_states(env, rng, 5, spread=0.2):
+        d = env.task.nullspace.evaluate(q, qdot)
         tau = 5.0 * rng.standard_normal(len(q))
         g = env.dynamics.gravity(q)
-        qdd = env.dynamics.forward_dynamics(q, qd, tau)
-        acc = np.append(d.J @ qdd + d.J_dot @ qd, d.N @ qdd + d.N_dot @ qd)
+        qdd = env.dynamics.forward_dynamics(q, qdot, tau)
+        acc = np.append(d.J @ qdd + d.J_dot @ qdot, d.N @ qdd + d.N_dot @ qdot)
         lhs = d.Lambda @ acc + d.Gamma @ np.append(d.xdot, d.v)
         np.testing.assert_allclose(lhs, d.J_N_inv.T @ (tau - g), atol=1e-9)
 
@@ -62,8 +62,8 @@ def test_passivity_along_a_simulated_trajectory(env):
     worst, scale = 0.0, 0.0
     z_prev = None
     for k in range(1, len(states) - 1, 20):
-        q, qd = states[k]
-        d = env.task.nullspace.evaluate(q, qd)
+        q, qdot = states[k]
+        d = env.task.nullspace.evaluate(q, qdot)
         lam_dot = (env.task.nullspace.evaluate(*states[k + 1]).Lambda
                    - env.task.nullspace.evaluate(*states[k - 1]).Lambda) / (2 * h)
         worst = max(worst, np.abs(lam_dot - d.Gamma - d.Gamma.T).max())
@@ -77,9 +77,9 @@ def test_passivity_along_a_simulated_trajectory(env):
 
 def test_zdot_and_ndot_are_time_derivatives(env, rng):
     h = 1e-6
-    for q, qd in random_link_states(env, rng, 5, spread=0.2):
-        d = env.task.nullspace.evaluate(q, qd)
-        dp = env.task.nullspace.evaluate(q + h * qd, qd)
-        dm = env.task.nullspace.evaluate(q - h * qd, qd)
+    for q, qdot in random_link_states(env, rng, 5, spread=0.2):
+        d = env.task.nullspace.evaluate(q, qdot)
+        dp = env.task.nullspace.evaluate(q + h * qdot, qdot)
+        dm = env.task.nullspace.evaluate(q - h * qdot, qdot)
         np.testing.assert_allclose(d.Z_dot, (dp.Z - dm.Z) / (2 * h), atol=1e-7)
         np.testing.assert_allclose(d.N_dot, (dp.N - dm.N) / (2 * h), atol=1e-7)

@@ -7,25 +7,25 @@ import numpy as np
 import pytest
 import scipy.integrate
 
-from eval.orbit import oscillation_period_amplitude, reference_orbit
+from eval.metrics import oscillation_period_amplitude
 
 
 @pytest.fixture(params=[("lc_envs/FrictionArm-v0", 0.2), ("lc_envs/ElasticArm-v0", 1.0)], ids=["friction", "elastic"])
 def env_and_orbit(request):
     env_id, h_d = request.param
     env = gym.make(env_id)
-    return env, reference_orbit(env, h_d)
+    return env, env.unwrapped.task.reference_orbit(h_d)
 
 
 def test_orbit_lies_on_the_submanifold_at_h_d(env_and_orbit):
     env, orbit = env_and_orbit
     task = env.unwrapped.task
-    for q, qd in zip(orbit.q[::50], orbit.qd[::50]):
-        m, x, xdot, _ = task.nullspace.velocities(q, qd)
-        assert 0.5 * qd @ m @ qd + task.potential_energy(q) == pytest.approx(orbit.H_d, rel=1e-8)
+    for q, qdot in zip(orbit.q[::50], orbit.qdot[::50]):
+        m, x, xdot, _ = task.nullspace.velocities(q, qdot)
+        assert 0.5 * qdot @ m @ qdot + task.potential_energy(q) == pytest.approx(orbit.H_d, rel=1e-8)
         assert np.linalg.norm(x) < 1e-10 and np.linalg.norm(xdot) < 1e-10
     np.testing.assert_allclose(orbit.q[0], orbit.q[-1])
-    assert reference_orbit(env, orbit.H_d) is orbit  # cached
+    assert env.unwrapped.task.reference_orbit(orbit.H_d) is orbit  # cached
 
 
 def test_distance_is_zero_on_the_orbit_whatever_the_phase(env_and_orbit):
@@ -43,7 +43,7 @@ def test_distance_is_zero_on_the_orbit_whatever_the_phase(env_and_orbit):
 
     k = 737
     z = ns.evaluate(orbit.q[k], np.zeros(n), gamma=False).Z
-    y0 = np.append(orbit.q[k], z @ orbit.qd[k])
+    y0 = np.append(orbit.q[k], z @ orbit.qdot[k])
     times = np.sort(np.random.default_rng(0).uniform(0, orbit.period, 25))
     sol = scipy.integrate.solve_ivp(rhs, (0, orbit.period), y0, t_eval=times, rtol=1e-11, atol=1e-12)
     qs = sol.y[:n].T
@@ -59,11 +59,11 @@ def test_distance_grows_with_the_distance_from_the_orbit(env_and_orbit):
     direction /= np.linalg.norm(direction)
     previous = np.zeros(len(k))
     for eps in (1e-4, 1e-3, 1e-2):
-        d = orbit.distance(orbit.q[k] + eps * direction, orbit.qd[k])
+        d = orbit.distance(orbit.q[k] + eps * direction, orbit.qdot[k])
         assert np.all(d > previous) and np.all(d <= eps * (1 + 1e-9))
         previous = d
     # a velocity offset counts divided by ω
-    d = orbit.distance(orbit.q[k], orbit.qd[k] + 1e-3 * direction)
+    d = orbit.distance(orbit.q[k], orbit.qdot[k] + 1e-3 * direction)
     assert np.all(d <= 1e-3 / orbit.omega * (1 + 1e-9)) and np.all(d > 0)
 
 
@@ -81,8 +81,8 @@ def test_period_and_amplitude_of_the_reference_motion(env_and_orbit):
 
 def test_equilibrium_orbit_for_zero_energy():
     env = gym.make("lc_envs/FrictionArm-v0")
-    orbit = reference_orbit(env, 0.0)
-    q_d = env.unwrapped.task.q_min
+    orbit = env.unwrapped.task.reference_orbit(0.0)
+    q_d = env.unwrapped.task.q_bar
     assert orbit.period is None
     assert orbit.distance(q_d, np.zeros(6))[0] == 0.0
     assert orbit.distance(q_d + 0.01, np.zeros(6))[0] == pytest.approx(0.01 * np.sqrt(6))

@@ -15,7 +15,7 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import lc_envs  # noqa: F401
 from baselines import make_controller
-from lc_envs.wrappers import RESIDUAL_BASES, ResidualAction, TaskFeatures
+from baselines.residual import RESIDUAL_BASES, ResidualAction, TaskFeatures
 
 RESIDUAL_IDS = ["lc_envs/ElasticArmResidual-v0", "lc_envs/FrictionArmResidual-v0"]
 
@@ -136,7 +136,7 @@ def test_no_base_commands_the_torques():
 def test_tiny_training_run_through_the_cli_then_lc_eval(tmp_path):
     run = tmp_path / "run"
     proc = subprocess.run(
-        [sys.executable, "-m", "baselines.train_cli", "--env", "lc_envs/FrictionArmResidual-v0", "--algo", "sac",
+        [sys.executable, "-m", "train.cli", "--env", "lc_envs/FrictionArmResidual-v0", "--algo", "sac",
          "--timesteps", "300", "--seed", "0", "--out", str(run), "--env-kwargs", '{"episode_seconds": 0.2}',
          "--hyperparams", str(_write(tmp_path / "hp.json", {"learning_starts": 100, "batch_size": 32})), "--quiet"],
         capture_output=True, text=True, timeout=600)
@@ -157,7 +157,7 @@ def test_tiny_training_run_through_the_cli_then_lc_eval(tmp_path):
     assert record["metrics"]["energy_rmse"] is not None and record["metrics"]["floquet_max"] is None
     # resuming continues the same run
     proc = subprocess.run(
-        [sys.executable, "-m", "baselines.train_cli", "--env", "lc_envs/FrictionArmResidual-v0", "--algo", "sac",
+        [sys.executable, "-m", "train.cli", "--env", "lc_envs/FrictionArmResidual-v0", "--algo", "sac",
          "--timesteps", "400", "--seed", "0", "--out", str(run), "--env-kwargs", '{"episode_seconds": 0.2}',
          "--hyperparams", str(tmp_path / "hp.json"), "--resume", "--quiet"], capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from eval.report import finish_run
-from eval.runner import RunOptions, read_episodes, run_cases
+from eval.records import read_episodes
+from eval.runner import RunOptions, run_cases
 from eval.scenarios import Case, Scenario, Sweep
 from eval.summary import stats
 

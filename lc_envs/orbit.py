@@ -1,4 +1,4 @@
-"""The desired orbit L_d and the phase-free distance of a state to it.
+"""The desired orbit L_d of a task and the phase-free distance of a state to it.
 
 Reference orbit. On L_d the arm is on the submanifold (x = ẋ = 0) with H = H_d, and both
 papers' closed loops reduce there to the conservative 1-DoF motion (Paper F (22b) with
@@ -6,10 +6,10 @@ H̃ = 0 and exact friction compensation; Paper E (17b) with η = η_d):
 
     q̇ = Zᵀ(q) v,      Λn(q) v̇ = −Γn(q, q̇) v − Z(q) ∇U(q).
 
-The reference is that motion, integrated with the nominal model (no friction, no
+The reference is that motion, integrated with the task's model (no friction, no
 controller) from the potential's constrained minimum q̄ with ½ Λn v² = H_d, for one period
-T (the first upward return to the section s = Z(q̄)·(q − q̄) = 0), and sampled densely. It is
-cached per (environment, task and link parameters, H_d).
+T (the first upward return to the section s = Z(q̄)·(q − q̄) = 0), and sampled densely.
+:meth:`lc_envs.tasks.LimitCycleTask.reference_orbit` computes it once per task and H_d.
 
 Distance. States are compared in link coordinates (q, q̇) with the weighted metric
 
@@ -30,10 +30,11 @@ import numpy as np
 import scipy.integrate
 from scipy.spatial import cKDTree
 
-__all__ = ["ReferenceOrbit", "reference_orbit", "oscillation_period_amplitude"]
+__all__ = ["ReferenceOrbit", "integrate_reference_orbit", "SAMPLES"]
 
-_CACHE: dict[tuple, ReferenceOrbit] = {}
+#: samples of one period of the reference orbit
 SAMPLES = 2000
+_RTOL, _ATOL = 1e-11, 1e-12
 
 
 @dataclass(frozen=True)
@@ -41,7 +42,7 @@ class ReferenceOrbit:
     """One period of the desired orbit in link coordinates, densely sampled."""
 
     q: np.ndarray  # (N, n) [rad]
-    qd: np.ndarray  # (N, n) [rad/s]
+    qdot: np.ndarray  # (N, n) [rad/s]
     period: float | None  # [s]; None for the equilibrium (H_d = 0)
     omega: float  # velocity weight [rad/s]
     q_bar: np.ndarray  # the potential's constrained minimum [rad]
@@ -51,15 +52,19 @@ class ReferenceOrbit:
 
     def __post_init__(self):
         if self.period is not None:
-            object.__setattr__(self, "_tree", cKDTree(self._points(self.q[:-1], self.qd[:-1])))
+            object.__setattr__(self, "_tree", cKDTree(self._points(self.q[:-1], self.qdot[:-1])))
 
-    def _points(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        return np.hstack([q, qd / self.omega])
+    def _points(self, q: np.ndarray, qdot: np.ndarray) -> np.ndarray:
+        return np.hstack([q, qdot / self.omega])
 
-    def distance(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+    def section(self, q: np.ndarray) -> np.ndarray | float:
+        """The oscillating coordinate s = Z(q̄)·(q − q̄) [rad] (rows of q, or one q)."""
+        return (q - self.q_bar) @ self.direction
+
+    def distance(self, q: np.ndarray, qdot: np.ndarray) -> np.ndarray:
         """Phase-free weighted distance [rad] of each state (rows of q, q̇) to the orbit."""
-        curve = self._points(self.q, self.qd)
-        pts = self._points(np.atleast_2d(q), np.atleast_2d(qd))
+        curve = self._points(self.q, self.qdot)
+        pts = self._points(np.atleast_2d(q), np.atleast_2d(qdot))
         if self.period is None:
             return np.linalg.norm(pts - curve[0], axis=1)
         _, nearest = self._tree.query(pts)
@@ -74,26 +79,22 @@ class ReferenceOrbit:
         return best
 
 
-def reference_orbit(env, H_d: float) -> ReferenceOrbit:
-    """The cached reference orbit of an lc_envs environment's task at energy H_d [J]."""
-    base = env.unwrapped
-    key = (base.env_id, base.task_signature(), float(H_d))
-    if key not in _CACHE:
-        _CACHE[key] = _integrate(base.task, float(H_d))
-    return _CACHE[key]
+def integrate_reference_orbit(task, H_d: float) -> ReferenceOrbit:
+    """Integrate the reference orbit of a :class:`~lc_envs.tasks.LimitCycleTask` at H_d [J].
 
-
-def _integrate(task, h_d: float) -> ReferenceOrbit:
+    Raises:
+        RuntimeError: if the motion does not return to its section within 20 linear periods.
+    """
     ns = task.nullspace
-    q_bar = task.q_min
-    dec0 = ns.evaluate(q_bar, np.zeros_like(q_bar))
+    q_bar = task.q_bar
+    n = len(q_bar)
+    dec0 = ns.evaluate(q_bar, np.zeros(n))
     z0 = dec0.Z
     # small-oscillation frequency along the submanifold at q̄: d²U/ds² / Λn
     curvature = float(z0 @ task.potential.hessian(q_bar) @ z0)
     omega0 = np.sqrt(max(curvature, 1e-12) / dec0.Lambda_n)
-    if h_d <= 0.0:
-        return ReferenceOrbit(q_bar[None], np.zeros((1, len(q_bar))), None, omega0, q_bar, z0, h_d)
-    n = len(q_bar)
+    if H_d <= 0.0:
+        return ReferenceOrbit(q_bar[None], np.zeros((1, n)), None, omega0, q_bar, z0, H_d)
 
     def rhs(_t, y):
         q, v = y[:n], y[n]
@@ -106,45 +107,23 @@ def _integrate(task, h_d: float) -> ReferenceOrbit:
         return float(z0 @ (y[:n] - q_bar))
 
     section.direction = 1.0
-    v0 = np.sqrt(2.0 * h_d / dec0.Lambda_n)
+    y0 = np.append(q_bar, np.sqrt(2.0 * H_d / dec0.Lambda_n))
     t_guess = 2.0 * np.pi / omega0
     # skip the start (on the section): look for the return after a quarter of the linear period
-    first = scipy.integrate.solve_ivp(rhs, (0.0, 0.25 * t_guess), np.append(q_bar, v0), method="DOP853",
-                                      rtol=1e-11, atol=1e-12)
+    first = scipy.integrate.solve_ivp(rhs, (0.0, 0.25 * t_guess), y0, method="DOP853", rtol=_RTOL, atol=_ATOL)
     rest = scipy.integrate.solve_ivp(rhs, (first.t[-1], 20.0 * t_guess), first.y[:, -1], method="DOP853",
-                                     rtol=1e-11, atol=1e-12, events=section, dense_output=True)
+                                     rtol=_RTOL, atol=_ATOL, events=section, dense_output=True)
     if not rest.t_events[0].size:
-        raise RuntimeError(f"the reference orbit at H_d = {h_d} J did not return to its section")
+        raise RuntimeError(f"the reference orbit at H_d = {H_d} J did not return to its section")
     period = float(rest.t_events[0][0])
     times = np.linspace(0.0, period, SAMPLES + 1)
     early = times <= first.t[-1]
     ys = np.empty((len(times), n + 1))
     if early.any():
-        ys[early] = scipy.integrate.solve_ivp(rhs, (0.0, first.t[-1]), np.append(q_bar, v0), method="DOP853",
-                                              rtol=1e-11, atol=1e-12, t_eval=times[early]).y.T
+        ys[early] = scipy.integrate.solve_ivp(rhs, (0.0, first.t[-1]), y0, method="DOP853", rtol=_RTOL, atol=_ATOL,
+                                              t_eval=times[early]).y.T
     ys[~early] = rest.sol(times[~early]).T
     ys[-1] = ys[0]  # close the curve exactly
     q = ys[:, :n]
     zs = np.array([ns.evaluate(qi, np.zeros(n), gamma=False).Z for qi in q])
-    qd = zs * ys[:, n:]
-    return ReferenceOrbit(q, qd, period, 2.0 * np.pi / period, q_bar, z0, h_d)
-
-
-def oscillation_period_amplitude(t: np.ndarray, q: np.ndarray, orbit: ReferenceOrbit,
-                                 min_amplitude: float = 1e-4) -> tuple[float | None, float | None]:
-    """(period [s], amplitude [rad]) of s(t) = Z(q̄)·(q(t) − q̄), the oscillating coordinate.
-
-    The amplitude is half the peak-to-peak range of s; the period the mean time between
-    upward crossings of its mean value. Both are None when there is no oscillation
-    (amplitude below ``min_amplitude`` or fewer than two crossings).
-    """
-    s = (q - orbit.q_bar) @ orbit.direction
-    amplitude = 0.5 * float(s.max() - s.min())
-    if amplitude < min_amplitude:
-        return None, None
-    c = s - s.mean()
-    up = np.flatnonzero((c[:-1] < 0) & (c[1:] >= 0))
-    if len(up) < 2:
-        return None, amplitude
-    crossing_times = t[up] - c[up] * (t[up + 1] - t[up]) / (c[up + 1] - c[up])
-    return float(np.mean(np.diff(crossing_times))), amplitude
+    return ReferenceOrbit(q, zs * ys[:, n:], period, 2.0 * np.pi / period, q_bar, z0, H_d)

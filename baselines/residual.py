@@ -13,7 +13,8 @@
   already holds the plant state and H_d), and optionally the base controller's internal
   state.
 - :func:`make_residual_env`: the registered ``lc_envs/ElasticArmResidual-v0`` and
-  ``lc_envs/FrictionArmResidual-v0`` (each plant with its analytic base).
+  ``lc_envs/FrictionArmResidual-v0`` (each plant with its analytic base; the ids are
+  registered by :mod:`lc_envs.registration` with a string entry point to this function).
 """
 
 from __future__ import annotations
@@ -24,14 +25,17 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from baselines.policy import AnalyticController
+from baselines.registry import make_controller
+from lc_envs.registration import ELASTIC_ARM, FRICTION_ARM
 from lc_envs.validation import as_scalar
 
-__all__ = ["ResidualAction", "TaskFeatures", "make_residual_env", "RESIDUAL_BASES"]
+__all__ = ["RESIDUAL_BASES", "ResidualAction", "TaskFeatures", "make_residual_env"]
 
 #: default base controller and residual scale [N m] per plant and mode
 RESIDUAL_BASES = {
-    "lc_envs/ElasticArm-v0": {"base": "elastic-lc", "scale": {"torque": 20.0, "nullspace": 20.0}},
-    "lc_envs/FrictionArm-v0": {"base": "friction-lc", "scale": {"torque": 2.0, "nullspace": 2.0}},
+    ELASTIC_ARM: {"base": "elastic-lc", "scale": {"torque": 20.0, "nullspace": 20.0}},
+    FRICTION_ARM: {"base": "friction-lc", "scale": {"torque": 2.0, "nullspace": 2.0}},
 }
 
 
@@ -45,14 +49,12 @@ class ResidualAction(gym.Wrapper):
         scale: residual torque at |a| = 1 [N m] (> 0).
         mode: ``"torque"`` (one residual per motor) or ``"nullspace"`` (one, along Nᵀ).
         action_repeat: control ticks per agent step (the residual is held, the base is not).
-        base_kwargs: options for the base controller (``baselines.make_controller``).
+        base_kwargs: options for the base controller (:func:`baselines.make_controller`).
     """
 
     def __init__(self, env: gym.Env, base: Any, scale: float, mode: str = "torque", action_repeat: int = 1,
                  base_kwargs: dict[str, Any] | None = None):
         super().__init__(env)
-        from baselines import AnalyticController, make_controller
-
         if mode not in ("torque", "nullspace"):
             raise ValueError(f"mode must be 'torque' or 'nullspace', got {mode!r}")
         if isinstance(action_repeat, bool) or not isinstance(action_repeat, (int, np.integer)) or action_repeat < 1:

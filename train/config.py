@@ -1,0 +1,103 @@
+"""What a training run is made of, validated once: :class:`TrainConfig`.
+
+The hyperparameters are SB3 constructor arguments (over :data:`DEFAULT_HYPERPARAMS` of the
+algorithm) plus three keys of the run itself (:data:`RUN_KEYS`): ``normalize``
+(observation normalization with ``VecNormalize``), ``eval_freq`` (environment steps between
+evaluations) and ``eval_episodes``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Any
+
+from baselines.learned import ALGORITHMS
+from baselines.residual import RESIDUAL_BASES
+from lc_envs.registration import plant_id, residual_id
+
+__all__ = ["DEFAULT_HYPERPARAMS", "EVAL_SEED_OFFSET", "RUN_KEYS", "TrainConfig"]
+
+#: evaluation episodes use seeds EVAL_SEED_OFFSET + k, never used in training
+EVAL_SEED_OFFSET = 10_000
+
+#: defaults per algorithm (overridden by --hyperparams)
+DEFAULT_HYPERPARAMS: dict[str, dict[str, Any]] = {
+    "sac": {"policy": "MlpPolicy", "learning_rate": 3e-4, "buffer_size": 300_000, "learning_starts": 2_000,
+            "batch_size": 256, "gamma": 0.99, "train_freq": 1, "gradient_steps": 1,
+            "policy_kwargs": {"net_arch": [256, 256]}},
+    "td3": {"policy": "MlpPolicy", "learning_rate": 1e-3, "buffer_size": 300_000, "learning_starts": 2_000,
+            "batch_size": 256, "gamma": 0.99, "policy_kwargs": {"net_arch": [256, 256]}},
+    "ppo": {"policy": "MlpPolicy", "learning_rate": 3e-4, "n_steps": 2048, "batch_size": 64, "gamma": 0.99},
+}
+#: keys of the hyperparameters that are not SB3 constructor arguments
+RUN_KEYS = ("normalize", "eval_freq", "eval_episodes")
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """One training run.
+
+    Attributes:
+        env_id: a plant id or its residual id (the run trains on the residual id).
+        timesteps: total environment (agent) steps.
+        algo: ``sac``, ``td3`` or ``ppo``.
+        seed: seed of the algorithm and the training environments (>= 0).
+        env_kwargs: plant and residual-wrapper keywords (``base`` among them).
+        hyperparams: SB3 arguments and :data:`RUN_KEYS`, over the algorithm's defaults.
+        n_envs: parallel training environments (subprocesses when > 1).
+    """
+
+    env_id: str
+    timesteps: int
+    algo: str = "sac"
+    seed: int = 0
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+    hyperparams: dict[str, Any] = field(default_factory=dict)
+    n_envs: int = 1
+
+    def __post_init__(self):
+        object.__setattr__(self, "env_id", residual_id(self.env_id))
+        if self.algo not in ALGORITHMS:
+            raise ValueError(f"algo must be one of {ALGORITHMS}, got {self.algo!r}")
+        for name in ("timesteps", "n_envs"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f"seed must be an integer >= 0, got {self.seed!r}")
+        if not isinstance(self.env_kwargs, dict) or not isinstance(self.hyperparams, dict):
+            raise ValueError("env_kwargs and hyperparams must be mappings")
+
+    @property
+    def base(self) -> str:
+        """The base controller's name (``none`` when learning from scratch)."""
+        return str(self.env_kwargs.get("base", RESIDUAL_BASES[plant_id(self.env_id)]["base"]))
+
+    @property
+    def sb3_kwargs(self) -> dict[str, Any]:
+        """The SB3 constructor arguments: the defaults updated by the hyperparameters."""
+        params = {**DEFAULT_HYPERPARAMS[self.algo], **self.hyperparams}
+        return {k: v for k, v in params.items() if k not in RUN_KEYS}
+
+    @property
+    def normalize(self) -> bool:
+        return bool(self.hyperparams.get("normalize", False))
+
+    @property
+    def eval_freq(self) -> int:
+        return int(self.hyperparams.get("eval_freq", max(1_000, self.timesteps // 10)))
+
+    @property
+    def eval_episodes(self) -> int:
+        return int(self.hyperparams.get("eval_episodes", 2))
+
+    def to_json(self) -> dict[str, Any]:
+        """The ``config.json`` fields of the run (with the resolved hyperparameters)."""
+        return {"env_id": self.env_id, "env_kwargs": self.env_kwargs, "base": self.base, "algo": self.algo,
+                "hyperparams": {**self.sb3_kwargs, **{k: self.hyperparams[k] for k in RUN_KEYS
+                                                      if k in self.hyperparams}},
+                "seed": self.seed, "timesteps": self.timesteps, "n_envs": self.n_envs}
+
+    def replace(self, **changes: Any) -> TrainConfig:
+        return dataclasses.replace(self, **changes)

@@ -1,0 +1,133 @@
+"""Train a residual (or from-scratch) policy with Stable-Baselines3 and write its run directory.
+
+The training environment is a residual environment (:func:`baselines.residual.make_residual_env`):
+a plant, a base controller (or none), the residual action and the task features. The run
+directory receives
+
+- ``config.json``: everything needed to reproduce and to evaluate the run (environment id and
+  keywords, base, algorithm, hyperparameters, seed, timesteps, versions);
+- ``model.zip`` (SB3's ``Algo.load``), ``best_model.zip`` (best periodic evaluation by
+  orbit error), ``vecnormalize.pkl`` if the hyperparameters ask for ``normalize``,
+  ``replay_buffer.pkl`` for off-policy algorithms (to ``--resume``);
+- ``evaluations.jsonl``: the periodic evaluations (timesteps, mean reward, energy_rmse,
+  orbit_error over the evaluation episodes): the learning curve;
+- ``tb/``: TensorBoard logs (SB3's, plus ``eval/*``).
+
+Evaluation episodes use seeds ``EVAL_SEED_OFFSET + k``, never used in training (training
+seeds derive from the run's seed). ``resume=True`` extends a finished or interrupted run of
+the same configuration to more timesteps; it never shortens one.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from stable_baselines3.common.callbacks import CallbackList
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
+
+import lc_envs  # noqa: F401  (registers the environments)
+from baselines.learned import algorithm_class
+from eval.records import versions
+from train.callbacks import OrbitEvalCallback, ProgressBar
+from train.config import TrainConfig
+
+__all__ = ["train"]
+
+#: fields of config.json that a resumed run must share with the run it extends
+_IDENTITY = ("env_id", "env_kwargs", "algo", "seed", "n_envs", "hyperparams")
+
+
+def _check_resume(config: TrainConfig, out_dir: Path) -> dict[str, Any]:
+    """The previous run's config.json, checked to be the same run; raises ValueError otherwise."""
+    path = out_dir / "config.json"
+    if not path.exists() or not (out_dir / "model.zip").exists():
+        raise ValueError(f"--resume: {out_dir} holds no finished or saved run (config.json and model.zip)")
+    previous = json.loads(path.read_text())
+    current = config.to_json()
+    for key in _IDENTITY:
+        if previous.get(key) != current[key]:
+            raise ValueError(f"--resume: {key} differs from the run in {out_dir}: "
+                             f"{previous.get(key)!r} there, {current[key]!r} now")
+    return previous
+
+
+def _best_so_far(out_dir: Path) -> float:
+    path = out_dir / "evaluations.jsonl"
+    if not path.exists():
+        return np.inf
+    values = [json.loads(line)["orbit_error"] for line in path.read_text().splitlines() if line.strip()]
+    values = [v for v in values if v is not None and np.isfinite(v)]
+    return min(values, default=np.inf)
+
+
+def train(config: TrainConfig, out_dir: Path, resume: bool = False, show_progress: bool = True) -> Path:
+    """Train and write the run directory; returns the path of ``model.zip``.
+
+    Raises:
+        ValueError: bad keywords, an existing run without ``resume``, or a ``resume`` that
+            would change the run or not extend it.
+    """
+    out_dir = Path(out_dir)
+    gym.make(config.env_id, **config.env_kwargs).close()  # fail early on bad keywords
+    cls = algorithm_class(config.algo)
+    if resume:
+        _check_resume(config, out_dir)
+        done = cls.load(out_dir / "model.zip", device="cpu").num_timesteps
+        if config.timesteps <= done:
+            raise ValueError(f"--resume: the run in {out_dir} has {done} timesteps already; --timesteps "
+                             f"({config.timesteps}) must be larger to extend it")
+    elif (out_dir / "model.zip").exists():
+        raise ValueError(f"{out_dir} already holds a model: pass --resume to continue training, or choose another --out")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    if not resume:  # a run that failed before saving a model left nothing to continue from
+        (out_dir / "evaluations.jsonl").unlink(missing_ok=True)
+    (out_dir / "config.json").write_text(json.dumps({**config.to_json(), "versions": versions()}, indent=2))
+
+    import torch
+
+    torch.set_num_threads(1)  # small networks: threads cost more than they give here
+
+    vec_cls = SubprocVecEnv if config.n_envs > 1 else DummyVecEnv
+    vec_kwargs = {"start_method": "spawn"} if config.n_envs > 1 else None
+    venv = make_vec_env(config.env_id, n_envs=config.n_envs, seed=config.seed, env_kwargs=config.env_kwargs,
+                        vec_env_cls=vec_cls, vec_env_kwargs=vec_kwargs)
+    normalizer = None
+    if config.normalize:
+        stats = out_dir / "vecnormalize.pkl"
+        normalizer = VecNormalize.load(stats, venv) if resume and stats.exists() else \
+            VecNormalize(venv, norm_obs=True, norm_reward=False)
+        venv = normalizer
+    tb = str(out_dir / "tb")
+    if resume:
+        model = cls.load(out_dir / "model.zip", env=venv, device="cpu", tensorboard_log=tb)
+        if hasattr(model, "load_replay_buffer") and (out_dir / "replay_buffer.pkl").exists():
+            model.load_replay_buffer(out_dir / "replay_buffer.pkl")
+        remaining = config.timesteps - model.num_timesteps
+    else:
+        model = cls(env=venv, seed=config.seed, device="cpu", tensorboard_log=tb, verbose=0, **config.sb3_kwargs)
+        remaining = config.timesteps
+    callbacks = CallbackList([
+        ProgressBar(config.timesteps, show_progress),
+        OrbitEvalCallback(lambda: gym.make(config.env_id, **config.env_kwargs), out_dir, config.eval_freq,
+                          config.eval_episodes, normalizer, best=_best_so_far(out_dir) if resume else np.inf),
+    ])
+    try:
+        model.learn(total_timesteps=remaining, callback=callbacks, reset_num_timesteps=not resume,
+                    tb_log_name=config.algo, progress_bar=False)
+    finally:  # an interrupted run is saved too, so that --resume can extend it
+        _save(model, normalizer, out_dir)
+        venv.close()
+    return out_dir / "model.zip"
+
+
+def _save(model, normalizer, out_dir: Path) -> None:
+    model.save(out_dir / "model.zip")
+    if normalizer is not None:
+        normalizer.save(out_dir / "vecnormalize.pkl")
+    if hasattr(model, "save_replay_buffer"):
+        model.save_replay_buffer(out_dir / "replay_buffer.pkl")
