@@ -94,7 +94,7 @@ class CascadedController(AnalyticController):
             env, RigidGains(K_H=g.K_H, K_x=g.K_x, D_x=g.D_x, model_mass_scale=g.model_mass_scale))
         self.model = self.rigid.model
         loops = [exact_torque_loop(k / b, self.dt, kt, dt_) for k, b, kt, dt_ in
-                 zip(self.K, self.B, g.K_tau, g.D_tau)]
+                 zip(self.K, self.B, g.K_tau, g.D_tau, strict=True)]
         self._A = np.array([lp[0] for lp in loops])  # (n, 2, 2)
         self._b = np.array([lp[1] for lp in loops])  # (n, 2)
         self._L = np.array([lp[2] for lp in loops])  # (n, 2)

@@ -59,6 +59,6 @@ def taylor_derivatives(
     """
     f0 = f(*point)
     half_h2 = 0.5 * h * h
-    fp = f(*(p + h * d1 + half_h2 * d2 for p, d1, d2 in zip(point, first, second)))
-    fm = f(*(p - h * d1 + half_h2 * d2 for p, d1, d2 in zip(point, first, second)))
+    fp = f(*(p + h * d1 + half_h2 * d2 for p, d1, d2 in zip(point, first, second, strict=True)))
+    fm = f(*(p - h * d1 + half_h2 * d2 for p, d1, d2 in zip(point, first, second, strict=True)))
     return f0, (fp - fm) / (2.0 * h), (fp - 2.0 * f0 + fm) / (h * h)

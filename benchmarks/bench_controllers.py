@@ -1,11 +1,13 @@
-"""Cost of one control step of each analytic controller, next to the bare environment step.
+"""Cost of one closed-loop control tick of each analytic controller, against the raw physics.
 
-    python benchmarks/bench_controllers.py [--steps 3000] [--profile NAME]
+    python benchmarks/bench_controllers.py [--steps 5000] [--profile NAME]
 
-Runs each controller in closed loop from the paper start and times ``controller.act(obs)``
-and ``env.step(u)`` separately (unwrapped env, µs per call, median of 5 blocks).
-``--profile NAME`` prints where the time of that controller's ``act`` goes (cProfile,
-top functions by own time).
+Runs each controller in closed loop from the paper start (unwrapped environment) and times,
+per control tick, ``controller.act(obs)`` and ``env.step(u)`` separately (median over 5
+blocks), and in the same run the raw physics of a control tick (``mujoco.mj_step`` x
+``frame_skip`` on the same model). The table gives µs and the ratios to the raw physics:
+those are what to compare across machines. ``--profile NAME`` prints where the time of that
+controller's ``act`` goes (cProfile, top functions by own time).
 """
 
 from __future__ import annotations
@@ -16,36 +18,53 @@ import pstats
 import time
 
 import gymnasium as gym
+import mujoco
 import numpy as np
 
-import lc_envs  # noqa: F401
 from baselines import controller_names, make_controller
+from lc_envs import PLANT_IDS
 
-ENVS = ("lc_envs/ElasticArm-v0", "lc_envs/FrictionArm-v0")
+BLOCKS = 5
 
 
-def bench(env_id: str, name: str, steps: int) -> tuple[float, float]:
-    env = gym.make(env_id, episode_seconds=1e6).unwrapped
+def raw_physics(env_id: str, steps: int) -> float:
+    """µs of ``mj_step`` x frame_skip (one control period) on the plant's model."""
+    plant = gym.make(env_id).unwrapped
+    data = mujoco.MjData(plant.model)
+    plant.reset(seed=0)
+    data.qpos[:] = plant.data.qpos
+    blocks = []
+    for _ in range(BLOCKS):
+        start = time.perf_counter()
+        for _ in range(steps // BLOCKS):
+            mujoco.mj_step(plant.model, data, nstep=plant.frame_skip)
+        blocks.append((time.perf_counter() - start) / (steps // BLOCKS))
+    return 1e6 * float(np.median(blocks))
+
+
+def closed_loop(env_id: str, name: str, steps: int) -> tuple[float, float]:
+    """(µs of act, µs of env.step) per control tick."""
+    env = gym.make(env_id, episode_seconds=1e9).unwrapped
     ctrl = make_controller(name, env)
     obs, _ = env.reset(seed=0)
     ctrl.reset(obs)
     act_blocks, step_blocks = [], []
-    for _ in range(5):
+    for _ in range(BLOCKS):
         t_act = t_step = 0.0
-        for _ in range(steps // 5):
+        for _ in range(steps // BLOCKS):
             t0 = time.perf_counter()
             u = ctrl.act(obs)
             t1 = time.perf_counter()
             obs, *_ = env.step(u)
             t_step += time.perf_counter() - t1
             t_act += t1 - t0
-        act_blocks.append(t_act / (steps // 5))
-        step_blocks.append(t_step / (steps // 5))
+        act_blocks.append(t_act / (steps // BLOCKS))
+        step_blocks.append(t_step / (steps // BLOCKS))
     return 1e6 * float(np.median(act_blocks)), 1e6 * float(np.median(step_blocks))
 
 
 def profile(env_id: str, name: str, steps: int) -> None:
-    env = gym.make(env_id, episode_seconds=1e6).unwrapped
+    env = gym.make(env_id, episode_seconds=1e9).unwrapped
     ctrl = make_controller(name, env)
     obs, _ = env.reset(seed=0)
     ctrl.reset(obs)
@@ -55,24 +74,27 @@ def profile(env_id: str, name: str, steps: int) -> None:
         u = ctrl.act(obs)
         prof.disable()
         obs, *_ = env.step(u)
-    pstats.Stats(prof).sort_stats("tottime").print_stats(15)
+    pstats.Stats(prof).sort_stats("tottime").print_stats(20)
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps", type=int, default=3000)
+    parser.add_argument("--steps", type=int, default=5000, help="control ticks per measurement")
     parser.add_argument("--profile", help="controller name to profile")
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     if args.profile:
-        env_id = next(e for e in ENVS if args.profile in controller_names(e))
+        env_id = next(e for e in PLANT_IDS if args.profile in controller_names(e))
         profile(env_id, args.profile, args.steps)
         return
-    print("| env | controller | act [µs] | env.step [µs] | closed loop [steps/s] |")
-    print("|---|---|---|---|---|")
-    for env_id in ENVS:
+    print("| env | controller | raw physics [µs] | env.step [µs] | act [µs] | closed loop [µs] | "
+          "env.step / raw | act / raw | closed loop / raw |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for env_id in PLANT_IDS:
+        raw = raw_physics(env_id, args.steps)
         for name in controller_names(env_id):
-            act, step = bench(env_id, name, args.steps)
-            print(f"| {env_id} | {name} | {act:.0f} | {step:.0f} | {1e6 / (act + step):,.0f} |")
+            act, step = closed_loop(env_id, name, args.steps)
+            print(f"| {env_id} | {name} | {raw:.1f} | {step:.1f} | {act:.1f} | {act + step:.1f} | "
+                  f"{step / raw:.2f} | {act / raw:.2f} | {(act + step) / raw:.2f} |")
 
 
 if __name__ == "__main__":

@@ -57,7 +57,7 @@ def _learning_curves(runs: dict[str, Path], path: Path) -> None:
         steps = [r["timesteps"] for r in rows]
         axes[0].plot(steps, [r["energy_rmse"] for r in rows], "o-", label=label)
         axes[1].plot(steps, [r["orbit_error"] for r in rows], "o-", label=label)
-    for ax, name in zip(axes, ("energy_rmse [J]", "orbit_error [rad]")):
+    for ax, name in zip(axes, ("energy_rmse [J]", "orbit_error [rad]"), strict=True):
         ax.set_xlabel("environment steps (agent, 100 Hz)")
         ax.set_ylabel(name)
         ax.set_yscale("log")

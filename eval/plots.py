@@ -52,7 +52,7 @@ def plot_episode(traj: Trajectory, title: str, path: Path) -> Path:
 def plot_energy_comparison(trajs: Sequence[tuple[str, Trajectory]], path: Path, title: str = "energy") -> Path:
     """H of several cases in one figure, each with its H_d (dashed)."""
     fig, axes = plt.subplots(len(trajs), 1, figsize=(8, 2.2 * len(trajs) + 0.8), sharex=True, squeeze=False)
-    for ax, (name, traj) in zip(axes[:, 0], trajs):
+    for ax, (name, traj) in zip(axes[:, 0], trajs, strict=True):
         ax.plot(traj.t, traj.H, label="H")
         ax.plot(traj.t, traj.H_d, "k--", label="H_d")
         ax.set_ylabel("H [J]")
@@ -70,7 +70,7 @@ def plot_kinetic_energy_split(trajs: Sequence[tuple[str, Trajectory]], path: Pat
     """Total kinetic energy and its constraint-space and nullspace parts over the first
     ``t_max`` seconds (Paper E Figs. 7-8)."""
     fig, axes = plt.subplots(len(trajs), 1, figsize=(8, 2.5 * len(trajs) + 0.8), sharex=True, squeeze=False)
-    for ax, (name, traj) in zip(axes[:, 0], trajs):
+    for ax, (name, traj) in zip(axes[:, 0], trajs, strict=True):
         k = traj.t <= t_max
         ax.plot(traj.t[k], traj.ke_constraint[k] + traj.ke_nullspace[k], "k", label="total")
         ax.plot(traj.t[k], traj.ke_constraint[k], color="0.35", label="constraint space ½ẋᵀΛxẋ")

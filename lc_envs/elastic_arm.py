@@ -39,8 +39,8 @@ import scipy.optimize
 from lc_envs.base_env import EnvConfig, LimitCycleEnv
 from lc_envs.constrained_minimum import ConstrainedMinimizer
 from lc_envs.constraints import EndEffectorHeightOrientation, project_to_submanifold
-from lc_envs.registration import ELASTIC_ARM
 from lc_envs.potentials import ElasticPotential
+from lc_envs.registration import ELASTIC_ARM
 from lc_envs.tasks import LimitCycleTask
 from lc_envs.validation import as_scalar, as_vector
 
@@ -119,7 +119,7 @@ class ElasticArmEnv(LimitCycleEnv):
 
     def _apply_plant_overrides(self, model: mujoco.MjModel) -> None:
         cfg = self.config
-        for i, (link, rotor) in enumerate(zip(self.link_joints, self.rotor_joints)):
+        for i, (link, rotor) in enumerate(zip(self.link_joints, self.rotor_joints, strict=True)):
             body = model.jnt_bodyid[model.joint(link).id]
             if cfg.link_mass is not None:
                 model.body_mass[body] = cfg.link_mass[i]

@@ -37,8 +37,8 @@ import numpy as np
 from lc_envs.base_env import EnvConfig, LimitCycleEnv
 from lc_envs.constraints import JointCoupling
 from lc_envs.nullspace import nullspace_base
-from lc_envs.registration import FRICTION_ARM
 from lc_envs.potentials import QuadraticPotential
+from lc_envs.registration import FRICTION_ARM
 from lc_envs.tasks import LimitCycleTask
 from lc_envs.validation import as_scalar, as_vector
 

@@ -36,7 +36,7 @@ class EnergySchedule:
         values = [h for _, h in steps]
         if times[0] != 0.0:
             raise ValueError(f"H_d schedule must start at time 0, got {times[0]}")
-        if any(b <= a for a, b in zip(times, times[1:])):
+        if any(b <= a for a, b in zip(times, times[1:], strict=False)):
             raise ValueError(f"H_d schedule times must be strictly increasing, got {times}")
         if not all(np.isfinite(values)) or min(values) < 0.0 or not all(np.isfinite(times)):
             raise ValueError(f"H_d values must be finite and >= 0 J, got {values}")
@@ -54,4 +54,4 @@ class EnergySchedule:
 
     def as_list(self) -> list[list[float]]:
         """JSON-friendly ``[[time, H_d], ...]``."""
-        return [[t, h] for t, h in zip(self.times, self.values)]
+        return [[t, h] for t, h in zip(self.times, self.values, strict=True)]

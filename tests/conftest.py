@@ -1,4 +1,5 @@
-"""Shared fixtures: one environment of each kind, and seeded random link states."""
+"""Shared fixtures and helpers: one environment of each kind, seeded random link states,
+control steps from simulated seconds."""
 
 from __future__ import annotations
 
@@ -33,3 +34,8 @@ def random_link_states(env, rng: np.random.Generator, count: int, spread: float 
     q0 = env.task.q_bar
     for _ in range(count):
         yield q0 + spread * rng.standard_normal(len(q0)), rng.standard_normal(len(q0))
+
+
+def steps(env, seconds: float) -> int:
+    """The number of control steps of ``env`` in ``seconds`` of simulated time."""
+    return int(round(seconds / env.unwrapped.control_dt))

@@ -11,6 +11,7 @@ import scipy.linalg
 from baselines import make_controller
 from baselines.cascaded import exact_torque_loop
 from baselines.derivatives import link_acceleration_and_jerk, taylor_derivatives
+from tests.conftest import steps
 
 E = "lc_envs/ElasticArm-v0"
 
@@ -19,7 +20,7 @@ def _closed_loop(ctrl, env, seconds, keys=("tau_tilde", "tau_tilde_dot", "eta"))
     obs, _ = env.reset(seed=0)
     ctrl.reset(obs)
     rows, infos = [], []
-    for _ in range(int(round(seconds / env.unwrapped.control_dt))):
+    for _ in range(steps(env, seconds)):
         u = ctrl.act(obs)
         d = ctrl.diagnostics()
         rows.append({k: d[k] for k in keys if k in d})
@@ -143,8 +144,8 @@ def test_energy_is_regulated_and_the_constraint_holds():
     _, infos = _closed_loop(make_controller("elastic-lc", env), env, 6.0)
     h = np.array([i["H"] for i in infos])
     x = np.array([np.linalg.norm(i["x"]) for i in infos])
-    assert abs(h[-1000:].mean() - 1.0) < 0.01
-    assert x[-1000:].max() < 1e-3
+    assert abs(h[-steps(env, 1.0):].mean() - 1.0) < 0.01
+    assert x[-steps(env, 1.0):].max() < 1e-3
 
 
 def test_zero_energy_approaches_the_equilibrium():
@@ -154,7 +155,7 @@ def test_zero_energy_approaches_the_equilibrium():
     ctrl = make_controller("elastic-lc", env)
     rows, infos = _closed_loop(ctrl, env, 8.0)
     h = np.array([i["H"] for i in infos])
-    windows = h[:8000].reshape(8, 1000).mean(axis=1)
+    windows = h[:steps(env, 8.0)].reshape(8, steps(env, 1.0)).mean(axis=1)
     assert np.all(np.diff(windows[1:]) < 0)  # decreasing, second by second
     assert h[-1] < 0.03 and h[-1] < 0.5 * windows[1]
     assert np.linalg.norm(rows[-1]["eta"] - env.unwrapped.eta_d) < 1e-3

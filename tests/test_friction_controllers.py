@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -10,6 +12,7 @@ from stable_baselines3.common.monitor import Monitor
 
 from baselines import make_controller
 from baselines.friction import FrictionCompensatedController
+from tests.conftest import steps
 
 F = "lc_envs/FrictionArm-v0"
 
@@ -20,29 +23,42 @@ def _on_submanifold(env, s=0.1):
     return {"q": base.task.q_bar + s * z, "qdot": np.zeros(6)}
 
 
-def _run(env, ctrl, options=None, seconds=None):
-    """Simulate; return per-tick (V_n, |s̃|max, ‖x‖, ‖ẋ‖, H, σ, π̂) with the state before the update."""
-    base = env.unwrapped
+@dataclass
+class Trace:
+    """Per control tick, with the controller state before its update: V_n = ½(H̃² + eᵀP⁻¹e) and
+    max |s̃| (friction-lc only), ‖x‖, ‖ẋ‖ and H after the step, σ and π̂."""
+
+    V_n: np.ndarray
+    s_tilde: np.ndarray
+    x: np.ndarray
+    xdot: np.ndarray
+    H: np.ndarray
+    sigma: np.ndarray
+    pi_hat: np.ndarray
+
+
+def _run(env, ctrl, options=None, seconds=None) -> Trace:
+    plant = env.unwrapped
     obs, _ = env.reset(seed=0, options=options)
     ctrl.reset(obs)
-    pi = base.friction_parameters
-    rows = []
-    steps = int(round((seconds or base.config.episode_seconds) / base.control_dt))
-    for _ in range(steps):
+    pi = plant.friction_parameters
+    rows = {name: [] for name in Trace.__dataclass_fields__}
+    for _ in range(steps(env, seconds or plant.config.episode_seconds)):
         u = ctrl.act(obs)
         d = ctrl.diagnostics()
         if "pi_hat" in d:  # friction-lc
-            h_tilde = d["H"] - obs[-1]
             e = pi - d["pi_hat"]
-            v_n, s_tilde = 0.5 * (h_tilde**2 + e @ (e / ctrl.gains.P)), np.abs(d["s_tilde"]).max()
-        else:
-            v_n = s_tilde = None
+            rows["V_n"].append(0.5 * ((d["H"] - obs[-1]) ** 2 + e @ (e / ctrl.gains.P)))
+            rows["s_tilde"].append(np.abs(d["s_tilde"]).max())
+            rows["sigma"].append(d["sigma"])
+            rows["pi_hat"].append(d["pi_hat"])
         obs, _, _, truncated, info = env.step(u)
-        rows.append((v_n, s_tilde, np.linalg.norm(info["x"]), np.linalg.norm(info["xdot"]),
-                     info["H"], d.get("sigma"), d.get("pi_hat")))
+        rows["x"].append(np.linalg.norm(info["x"]))
+        rows["xdot"].append(np.linalg.norm(info["xdot"]))
+        rows["H"].append(info["H"])
         if truncated:
             break
-    return rows
+    return Trace(**{name: np.array(values) for name, values in rows.items()})
 
 
 @pytest.mark.parametrize("dt", [1e-3, 5e-4])
@@ -55,7 +71,7 @@ def test_lyapunov_function_vn_is_non_increasing(dt):
     """
     env = gym.make(F, control_dt=dt, physics_dt=dt, coulomb_friction=0.0, episode_seconds=6.0)
     ctrl = make_controller("friction-lc", env)
-    v = np.array([r[0] for r in _run(env, ctrl, _on_submanifold(env))])
+    v = _run(env, ctrl, _on_submanifold(env)).V_n
     dv = np.diff(v)
     decrease = v[0] - v[-1]
     assert decrease > 0.1 * v[0]
@@ -75,29 +91,26 @@ def test_flipped_adaptation_sign_makes_vn_grow():
 
     env = gym.make(F, coulomb_friction=0.0, episode_seconds=6.0)
     ctrl = Flipped(env)
-    v = np.array([r[0] for r in _run(env, ctrl, _on_submanifold(env))])
+    v = _run(env, ctrl, _on_submanifold(env)).V_n
     assert v[-1] > 1.5 * v[0]
 
 
 def test_compensation_reaches_h_d_and_the_rigid_law_does_not():
     """Paper F Figs. 6-8 with the default plant friction."""
     env = gym.make(F, episode_seconds=20.0)
-    rows = _run(env, make_controller("friction-lc", env))
-    h = np.array([r[4] for r in rows])
-    assert abs(h[-4000:].mean() - 0.2) < 0.005
+    h = _run(env, make_controller("friction-lc", env)).H
+    assert abs(h[-steps(env, 4.0):].mean() - 0.2) < 0.005
     env = gym.make(F, episode_seconds=20.0)
-    rows = _run(env, make_controller("rigid-lc", env))
-    assert np.array([r[4] for r in rows])[-4000:].mean() < 0.05
+    assert _run(env, make_controller("rigid-lc", env)).H[-steps(env, 4.0):].mean() < 0.05
 
 
 def test_adaptation_learns_dissipation_and_settles():
     env = gym.make(F, episode_seconds=20.0)
-    rows = _run(env, make_controller("friction-lc", env))
-    pi_hat = np.array([r[6] for r in rows])
+    pi_hat = _run(env, make_controller("friction-lc", env)).pi_hat
     # the moving joints' estimates became dissipative (π̂ < 0): the elbow carries most of the motion
     assert pi_hat[-1, 3] < -0.1 and pi_hat[-1, 9] < -0.01
     # π̂ settles: its change over the last 5 s is small against its value
-    assert np.abs(pi_hat[-1] - pi_hat[-5000]).max() < 0.05 * np.abs(pi_hat[-1]).max()
+    assert np.abs(pi_hat[-1] - pi_hat[-steps(env, 5.0)]).max() < 0.05 * np.abs(pi_hat[-1]).max()
 
 
 def test_sliding_mode_is_reached_and_kept_when_q_s_dominates():
@@ -110,16 +123,14 @@ def test_sliding_mode_is_reached_and_kept_when_q_s_dominates():
     for dt in (1e-3, 5e-4):
         q_s = 5.0
         env = gym.make(F, control_dt=dt, physics_dt=dt, coulomb_friction=0.0, episode_seconds=6.0)
-        rows = _run(env, make_controller("friction-lc", env, Q_s=q_s))
-        late = rows[int(2.0 / dt):]
-        s_tilde = np.array([r[1] for r in late])
-        assert s_tilde.max() < 3.0 * q_s * dt
-        x = np.array([r[2] for r in rows])
-        assert x[-1] < 1e-3 * x[0]
+        trace = _run(env, make_controller("friction-lc", env, Q_s=q_s))
+        late = steps(env, 2.0)
+        assert trace.s_tilde[late:].max() < 3.0 * q_s * dt
+        assert trace.x[-1] < 1e-3 * trace.x[0]
         # ẋ = s − D_s x with s = s_d + s̃ → 0: ẋ stays within the chattering band of s̃
-        assert np.array([r[3] for r in late]).max() < 3.0 * q_s * dt * np.sqrt(5)
-        sigma = np.array([r[5] for r in rows])
-        assert np.abs(sigma[-1] - sigma[-1000]).max() < 0.05 * np.abs(sigma[-1]).max() + 5 * dt
+        assert trace.xdot[late:].max() < 3.0 * q_s * dt * np.sqrt(5)
+        sigma = trace.sigma
+        assert np.abs(sigma[-1] - sigma[-steps(env, 1.0)]).max() < 0.05 * np.abs(sigma[-1]).max() + 5 * dt
 
 
 def test_frictionless_sliding_variable_stays_at_zero_up_to_sampling():
@@ -129,11 +140,10 @@ def test_frictionless_sliding_variable_stays_at_zero_up_to_sampling():
     for dt in (1e-3, 5e-4):
         env = gym.make(F, control_dt=dt, physics_dt=dt, coulomb_friction=0.0, viscous_friction=0.0,
                        episode_seconds=3.0)
-        rows = _run(env, make_controller("friction-lc", env))
-        s_tilde = np.array([r[1] for r in rows])
-        peaks.append(s_tilde.max())
-        assert s_tilde.max() < 50.0 * dt and s_tilde[-1] < 0.05 * dt
-        assert rows[-1][2] < 1e-5  # x → 0
+        trace = _run(env, make_controller("friction-lc", env))
+        peaks.append(trace.s_tilde.max())
+        assert trace.s_tilde.max() < 50.0 * dt and trace.s_tilde[-1] < 0.05 * dt
+        assert trace.x[-1] < 1e-5  # x → 0
     assert peaks[0] / peaks[1] > 1.7
 
 
@@ -141,11 +151,10 @@ def test_frictionless_sliding_variable_stays_at_zero_up_to_sampling():
 def test_rigid_law_regulates_energy_on_a_frictionless_plant(dt):
     """H → H_d; the sampled-data (zero-order hold) offset is first order in Δt."""
     env = gym.make(F, control_dt=dt, physics_dt=dt, coulomb_friction=0.0, viscous_friction=0.0, episode_seconds=15.0)
-    rows = _run(env, make_controller("rigid-lc", env))
-    h = np.array([r[4] for r in rows])
-    offset = abs(h[-int(3 / dt):].mean() - 0.2)
+    trace = _run(env, make_controller("rigid-lc", env))
+    offset = abs(trace.H[-steps(env, 3.0):].mean() - 0.2)
     assert offset < 5.0 * dt  # measured: 0.0038 J at 1 ms, 0.0019 J at 0.5 ms
-    assert rows[-1][2] < 1e-4
+    assert trace.x[-1] < 1e-4
 
 
 def test_projection_keeps_estimates_dissipative_after_a_big_push():
@@ -154,8 +163,8 @@ def test_projection_keeps_estimates_dissipative_after_a_big_push():
     for projection in (False, True):
         env = gym.make(F, episode_seconds=20.0, pushes=push)
         ctrl = make_controller("friction-lc", env, projection=projection)
-        rows = _run(env, ctrl)
-        results[projection] = (np.array([r[4] for r in rows])[-3000:].mean(), rows[-1][6])
+        trace = _run(env, ctrl)
+        results[projection] = (trace.H[-steps(env, 3.0):].mean(), trace.pi_hat[-1])
     assert results[True][0] == pytest.approx(0.2, abs=0.01)
     assert np.all(results[True][1] <= 0.0)
     assert results[False][0] < 0.05  # the pure law learns "negative friction" and stops

@@ -20,7 +20,7 @@ def env_and_orbit(request):
 def test_orbit_lies_on_the_submanifold_at_h_d(env_and_orbit):
     env, orbit = env_and_orbit
     task = env.unwrapped.task
-    for q, qdot in zip(orbit.q[::50], orbit.qdot[::50]):
+    for q, qdot in zip(orbit.q[::50], orbit.qdot[::50], strict=True):
         m, x, xdot, _ = task.nullspace.velocities(q, qdot)
         assert 0.5 * qdot @ m @ qdot + task.potential_energy(q) == pytest.approx(orbit.H_d, rel=1e-8)
         assert np.linalg.norm(x) < 1e-10 and np.linalg.norm(xdot) < 1e-10
@@ -47,7 +47,7 @@ def test_distance_is_zero_on_the_orbit_whatever_the_phase(env_and_orbit):
     times = np.sort(np.random.default_rng(0).uniform(0, orbit.period, 25))
     sol = scipy.integrate.solve_ivp(rhs, (0, orbit.period), y0, t_eval=times, rtol=1e-11, atol=1e-12)
     qs = sol.y[:n].T
-    qds = np.array([ns.evaluate(q, np.zeros(n), gamma=False).Z * v for q, v in zip(qs, sol.y[n])])
+    qds = np.array([ns.evaluate(q, np.zeros(n), gamma=False).Z * v for q, v in zip(qs, sol.y[n], strict=True)])
     assert orbit.distance(qs, qds).max() < 1e-5
 
 

@@ -9,8 +9,8 @@ import sys
 import numpy as np
 import pytest
 
-from eval.report import finish_run
 from eval.records import read_episodes
+from eval.report import finish_run
 from eval.runner import RunOptions, run_cases
 from eval.scenarios import Case, Scenario, Sweep
 from eval.summary import stats

@@ -28,6 +28,6 @@ def test_invalid_schedules(spec, match):
 @given(st.lists(st.floats(0.0, 10.0), min_size=1, max_size=5), st.floats(0.0, 100.0))
 def test_value_is_the_last_step_started(values, t):
     times = [5.0 * i for i in range(len(values))]
-    s = EnergySchedule(list(zip(times, values)))
-    expected = [v for ti, v in zip(times, values) if ti <= t][-1]
+    s = EnergySchedule(list(zip(times, values, strict=True)))
+    expected = [v for ti, v in zip(times, values, strict=True) if ti <= t][-1]
     assert s(t) == expected

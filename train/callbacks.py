@@ -94,7 +94,7 @@ class OrbitEvalCallback(BaseCallback):
             traj = rollout(env, policy, EVAL_SEED_OFFSET + k)
             m = episode_metrics(traj, {float(h): task.reference_orbit(h) for _, h in traj.schedule})
             rows.append((traj.total_reward, m["energy_rmse"], np.nan if m["orbit_error"] is None else m["orbit_error"]))
-        reward, energy, orbit = (float(np.nanmean(c)) for c in zip(*rows))
+        reward, energy, orbit = (float(np.nanmean(c)) for c in zip(*rows, strict=True))
         entry = {"timesteps": int(self.num_timesteps), "mean_reward": reward, "energy_rmse": energy,
                  "orbit_error": orbit, "wall_seconds": time.perf_counter() - self._start}
         with (self.out_dir / "evaluations.jsonl").open("a") as f:
