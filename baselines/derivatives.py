@@ -31,14 +31,12 @@ from lc_envs.dynamics import RigidBodyModel
 __all__ = ["link_acceleration_and_jerk", "taylor_derivatives"]
 
 
-def link_acceleration_and_jerk(model: RigidBodyModel, stiffness: np.ndarray, q: np.ndarray, qd: np.ndarray,
+def link_acceleration_and_jerk(model: RigidBodyModel, stiffness: np.ndarray, q: np.ndarray, qdot: np.ndarray,
                                theta: np.ndarray, theta_dot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(q̈, q⃛) of the link side of E(3) driven by the spring torque K(θ − q)."""
-    tau = stiffness * (theta - q)
-    dqdd_dq, dqdd_dv, m_inv = model.forward_dynamics_derivatives(q, qd, tau)
-    qdd = model.forward_dynamics(q, qd, tau)
-    qddd = dqdd_dq @ qd + dqdd_dv @ qdd + m_inv @ (stiffness * (theta_dot - qd))
-    return qdd, qddd
+    qddot, dqdd_dq, dqdd_dv, m_inv = model.forward_dynamics_derivatives(q, qdot, stiffness * (theta - q))
+    qdddot = dqdd_dq.dot(qdot) + dqdd_dv.dot(qddot) + m_inv.dot(stiffness * (theta_dot - qdot))
+    return qddot.copy(), qdddot
 
 
 def taylor_derivatives(
@@ -47,6 +45,7 @@ def taylor_derivatives(
     first: Sequence[np.ndarray],
     second: Sequence[np.ndarray],
     h: float,
+    f0: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(f, ḟ, f̈) at ``point`` along the curve with the given first and second time derivatives.
 
@@ -56,9 +55,15 @@ def taylor_derivatives(
         first: their time derivatives (q̇, q̈, η̇).
         second: their second time derivatives (q̈, q⃛, η̈).
         h: time step of the central differences [s].
+        f0: f at ``point``, if the caller has it already.
     """
-    f0 = f(*point)
+    if f0 is None:
+        f0 = f(*point)
     half_h2 = 0.5 * h * h
-    fp = f(*(p + h * d1 + half_h2 * d2 for p, d1, d2 in zip(point, first, second, strict=True)))
-    fm = f(*(p - h * d1 + half_h2 * d2 for p, d1, d2 in zip(point, first, second, strict=True)))
+    ahead, behind = [], []
+    for p, d1, d2 in zip(point, first, second, strict=True):
+        shift, bend = h * d1, p + half_h2 * d2
+        ahead.append(bend + shift)
+        behind.append(bend - shift)
+    fp, fm = f(*ahead), f(*behind)
     return f0, (fp - fm) / (2.0 * h), (fp - 2.0 * f0 + fm) / (h * h)

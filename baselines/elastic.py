@@ -17,25 +17,53 @@ and the τ_m above gives exactly τ̃̈ + D_τ τ̃̇ + K_τ τ̃ = 0, E(15b) (t
 τ_m are B η̈ by (12a)). τ̇_d and τ̈_d come from the model (:mod:`baselines.derivatives`):
 q̈ and q⃛ from E(3a) with the measured θ, θ̇, and η̈ from (12a).
 
+E(12b) is a spring-torque loop. With the desired spring torque τ_des = K(η − q) + τ_d the
+torque error is τ̃ = K(θ − q) − τ_des, and since τ̈_des + K q̈ = K η̈ + τ̈_d, E(12b) is the
+continuous law of :mod:`baselines.torque_loop` with full feedforward, the same loop the
+cascaded design closes around its own τ_des. So the sampled realizations are that module's
+(option ``discretization``):
+
+- ``exact`` (the default): over the held period the motor–spring oscillator's sampled map
+  is exact in closed form (with q̈ advanced by the model's q⃛), the sampled torque error is
+  given the poles exp(λΔt) of E(15b), and the reference motion over the period (τ_des with
+  its first two derivatives, which hold η̇ and η̈ of (12a)) is fed forward. At the samples
+  τ̃ then follows the recurrence of E(15b)'s sampled solutions for any control period.
+- ``zoh``: E(12b) evaluated at the sample and held. The held torque lags the one the
+  continuous law would apply during the period, and the lagging spring torque injects
+  energy: H settles above H_d by an amount first order in Δt (0.004 J at 1 ms).
+
+The exact realization is the default because it is Paper E's design at the samples; the
+offset of ``zoh`` is an artefact of the hold, not of the design (docs/paper-e.md compares
+both against the control period). The virtual motor advances with its acceleration held,
+η ← η + Δt η̇ + ½Δt² η̈, η̇ ← η̇ + Δt η̈ (the exact motion under the held η̈), in both.
+η(0) = θ(0) (the virtual motor starts where the real one is), η̇(0) = 0.
+
 q̄_x(η) (E(10)) is solved every tick by Newton's method warm-started from the previous
 solution, with continuation from (η_d, q*) as the fallback
 (:mod:`lc_envs.constrained_minimum`).
 
-Sampled data: τ_m is held over the control period and the controller state advances with
-its acceleration held, η ← η + Δt η̇ + ½Δt² η̈, η̇ ← η̇ + Δt η̈ (the exact motion under the held
-η̈). η(0) = θ(0) (the virtual motor starts where the real one is), η̇(0) = 0.
+Nullspace base and α. The α terms of E(13) scale with the normalization of Z: v = N q̇
+scales as 1/|Z|, the α torques as 1/|Z|². The nullspace decomposition uses the unit-norm Z
+(:mod:`lc_envs.nullspace`); with ``z_normalization="cross"`` the α terms are computed with
+the unnormalized generalized cross product of J's rows instead (|Z| ≈ 0.49 at q* on the
+ElasticArm), α → α/|Z_cross|², which is the convention of a reader who takes Z as the cross
+product the paper suggests. Nothing else in the law depends on the normalization.
 """
 
 from __future__ import annotations
+
+import copy
+import math
 
 import numpy as np
 
 from baselines.derivatives import link_acceleration_and_jerk, taylor_derivatives
 from baselines.gains import ElasticGains
 from baselines.policy import AnalyticController
+from baselines.torque_loop import SpringTorqueLoop
 from lc_envs.constrained_minimum import ConstrainedMinimizer
 from lc_envs.potentials import ElasticPotential
-from lc_envs.tasks import energy
+from lc_envs.tasks import energy, kinetic_energy
 
 __all__ = ["ElasticLimitCycleController"]
 
@@ -45,7 +73,8 @@ class ElasticLimitCycleController(AnalyticController):
 
     name = "elastic-lc"
     gains_class = ElasticGains
-    state_attributes = ("eta", "eta_dot", "q_bar", "_q_bar_prev")
+    state_attributes = ("eta", "eta_dot", "q_bar", "_q_bar_prev", "_tau_d_ddot_prev")
+    plant_parts = ("q", "qdot", "theta", "theta_dot")
 
     def __init__(self, env, gains: ElasticGains | None = None, **overrides):
         super().__init__(env, gains, **overrides)
@@ -57,34 +86,50 @@ class ElasticLimitCycleController(AnalyticController):
         self.potential = ElasticPotential(self.model, self.K, self.eta_d)
         self.minimizer = ConstrainedMinimizer(self.model, self.task.constraint)
         self.q_bar_d = self.minimizer.solve(self.potential, self.task.q_bar)  # q̄_x(η_d) on this model
+        self.loop = SpringTorqueLoop(self.K, self.B, g.K_tau, g.D_tau, self.dt, g.discretization)
         self.eta = self.eta_d.copy()
         self.eta_dot = np.zeros(len(self.eta_d))
         self.q_bar = self.q_bar_d.copy()
         self._q_bar_prev = self.q_bar
+        self._tau_d_ddot_prev = np.full(len(self.K), np.nan)  # no previous tick yet
 
     # --- pieces of the control law ----------------------------------------------------------
 
     def input_function(self, q: np.ndarray, qdot: np.ndarray, eta: np.ndarray) -> np.ndarray:
         """τ_d(q, q̇, η) of E(13) [N m]."""
-        g = self.gains
-        dec = self.task.nullspace.evaluate(q, qdot)
+        return self._input_function(self.task.nullspace.evaluate(q, qdot), eta)
+
+    def _input_function(self, dec, eta: np.ndarray) -> np.ndarray:
+        """τ_d of E(13) from the decomposition at (q, q̇) [N m]."""
+        g, q = self.gains, dec.q
         xd, v = dec.xdot, dec.v
-        top = dec.J_pinv.T @ (self.model.gravity(q) - self.K * (eta - q)) - g.K_x @ dec.x - g.D_x @ xd \
-            + dec.Gamma_xn * v - g.alpha * v * v * xd
-        bottom = -float(dec.Gamma_xn @ xd) + g.alpha * v * float(xd @ xd)
-        return dec.J.T @ top + dec.N * bottom
+        grad_u = self.model.gravity(q) - self.K * (eta - q)  # ∇_q U(η, q)
+        # J_Nᵀ [J^{+M}ᵀ ∇U; 0] = ∇U − Nᵀ Z∇U: the first line of E(13)
+        f_x = -g.K_x.dot(dec.x) - g.D_x.dot(xd)
+        f_n = -float(dec.Z.dot(grad_u))
+        if g.alpha:  # α: energy from the constraint space to the nullspace, zero power
+            alpha = self._alpha(dec)
+            f_x = f_x - (alpha * v * v) * xd
+            f_n += alpha * v * float(xd.dot(xd))
+        return dec.task_torque(grad_u, f_x, f_n)
+
+    def _alpha(self, dec) -> float:
+        """α for the unit-norm Z of the decomposition (α/|Z_cross|² with ``z_normalization="cross"``)."""
+        g = self.gains
+        return g.alpha if g.z_normalization == "unit" else g.alpha / dec.Z_scale**2
 
     def alpha_torque(self, q: np.ndarray, qdot: np.ndarray) -> np.ndarray:
         """The α terms of τ_d alone, J_Nᵀ [[0, −α ẋ v], [α v ẋᵀ, 0]] [ẋ; v]; their power is zero."""
-        alpha = self.gains.alpha
         dec = self.task.nullspace.evaluate(q, qdot, gamma=False)
-        xd, v = dec.xdot, dec.v
-        return dec.J.T @ (-alpha * v * v * xd) + dec.N * (alpha * v * float(xd @ xd))
+        alpha, xd, v = self._alpha(dec), dec.xdot, dec.v
+        return dec.J.T.dot(-alpha * v * v * xd) + dec.N * (alpha * v * float(xd.dot(xd)))
 
-    def energy(self, q: np.ndarray, qdot: np.ndarray, eta: np.ndarray, q_bar: np.ndarray) -> float:
+    def energy(self, q: np.ndarray, qdot: np.ndarray, eta: np.ndarray, q_bar: np.ndarray,
+               mass_matrix: np.ndarray | None = None) -> float:
         """H of E(14) [J] for the controller state η with q̄ = q̄_x(η)."""
         self.potential.eta = eta
-        return energy(self.model.mass_matrix(q), qdot, self.potential.value(q), self.potential.value(q_bar))
+        m = self.model.mass_matrix(q) if mass_matrix is None else mass_matrix
+        return energy(kinetic_energy(m, qdot), self.potential.value(q), self.potential.value(q_bar))
 
     def solve_q_bar(self, eta: np.ndarray) -> np.ndarray:
         """q̄_x(η), warm-started from the last two solutions (linear extrapolation)."""
@@ -94,45 +139,58 @@ class ElasticLimitCycleController(AnalyticController):
             self.potential.eta = self.eta_d + s * (eta - self.eta_d)
 
         guess = 2.0 * self.q_bar - self._q_bar_prev
-        q_bar = self.minimizer.solve(self.potential, guess, continuation=(along, self.q_bar_d))
-        self._q_bar_prev = self.q_bar
-        return q_bar
+        return self.minimizer.solve(self.potential, guess, continuation=(along, self.q_bar_d))
 
     def eta_acceleration(self, h_tilde: float, q: np.ndarray, q_bar: np.ndarray) -> np.ndarray:
         """η̈ from (12a)."""
         g = self.gains
-        return (-g.K_H * h_tilde * self.K * (q_bar - q) - g.D_eta @ self.eta_dot
-                - g.K_eta @ (self.eta - self.eta_d)) / self.B
+        return (-g.K_H * h_tilde * self.K * (q_bar - q) - g.D_eta.dot(self.eta_dot)
+                - g.K_eta.dot(self.eta - self.eta_d)) / self.B
 
     # --- policy -----------------------------------------------------------------------------
 
-    def reset(self, obs: np.ndarray) -> None:
-        parts = self.split(obs)
-        self.eta = parts["theta"].copy()
+    def _reset(self, q: np.ndarray, qdot: np.ndarray, theta: np.ndarray, theta_dot: np.ndarray) -> None:
+        self.eta = theta.copy()
         self.eta_dot = np.zeros_like(self.eta)
         self.q_bar = self._q_bar_prev = self.q_bar_d.copy()
-        self._last = {}
+        self._tau_d_ddot_prev = np.full(len(self.K), np.nan)
+        self.minimizer.forget()
 
-    def act(self, obs: np.ndarray) -> np.ndarray:
+    def _fresh_copy(self) -> ElasticLimitCycleController:
+        clone = super()._fresh_copy()
+        # the solver keeps the last Jacobian and the potential its η: one of each per episode
+        clone.minimizer, clone.potential = copy.copy(self.minimizer), copy.copy(self.potential)
+        return clone
+
+    def _act(self, q: np.ndarray, qdot: np.ndarray, theta: np.ndarray, theta_dot: np.ndarray, h_d: float
+             ) -> np.ndarray:
         g = self.gains
-        p = self.split(obs)
-        q, qdot, theta, theta_dot, h_d = p["q"], p["qdot"], p["theta"], p["theta_dot"], self.desired_energy(obs)
-        self.q_bar = q_bar = self.solve_q_bar(self.eta)
-        h = self.energy(q, qdot, self.eta, q_bar)
+        q_bar = self.solve_q_bar(self.eta)
+        dec = self.task.nullspace.evaluate(q, qdot)
+        h = self.energy(q, qdot, self.eta, q_bar, dec.M)
         eta_ddot = self.eta_acceleration(h - h_d, q, q_bar)
         qddot, qdddot = link_acceleration_and_jerk(self.model, self.K, q, qdot, theta, theta_dot)
         tau_d, tau_d_dot, tau_d_ddot = taylor_derivatives(
             self.input_function, (q, qdot, self.eta), (qdot, qddot, self.eta_dot), (qddot, qdddot, eta_ddot),
-            g.fd_step)
-        tau_tilde = self.K * (theta - self.eta) - tau_d
-        tau_tilde_dot = self.K * (theta_dot - self.eta_dot) - tau_d_dot
-        tau_m = self.K * (theta - q) + self.B * eta_ddot \
-            + self.B / self.K * (tau_d_ddot - g.D_tau * tau_tilde_dot - g.K_tau * tau_tilde)
-        self._last = {"H": h, "eta": self.eta.copy(), "eta_dot": self.eta_dot.copy(), "q_bar": q_bar,
+            g.fd_step, f0=self._input_function(dec, self.eta))
+        # the spring-torque loop E(12b) around τ_des = K(η − q) + τ_d
+        k = self.K
+        tau_s, tau_s_dot = k * (theta - q), k * (theta_dot - qdot)
+        tau_des = k * (self.eta - q) + tau_d
+        tau_des_dot = k * (self.eta_dot - qdot) + tau_d_dot
+        # τ⃛_des = −K q⃛ + τ⃛_d within the period (η is quadratic there); τ⃛_d by the backward
+        # difference of τ̈_d, a third-order term: even a wrong one moves the prediction by Δt³/6
+        tau_d_dddot = 0.0 if math.isnan(self._tau_d_ddot_prev[0]) else (tau_d_ddot - self._tau_d_ddot_prev) / self.dt
+        tau_m = self.loop.command(tau_s, tau_s_dot, tau_des, tau_des_dot, k * (eta_ddot - qddot) + tau_d_ddot,
+                                  tau_d_dddot - k * qdddot, qddot, qdddot)
+        tau_tilde, tau_tilde_dot = tau_s - tau_des, tau_s_dot - tau_des_dot
+        self._last = {"H": h, "eta": self.eta, "eta_dot": self.eta_dot, "q_bar": q_bar,
                       "tau_d": tau_d, "tau_d_dot": tau_d_dot, "tau_d_ddot": tau_d_ddot, "tau_tilde": tau_tilde,
                       "tau_tilde_dot": tau_tilde_dot}
         # advance (η, η̇) under the held η̈
         dt = self.dt
+        self._q_bar_prev, self.q_bar = self.q_bar, q_bar
+        self._tau_d_ddot_prev = tau_d_ddot
         self.eta = self.eta + dt * self.eta_dot + 0.5 * dt * dt * eta_ddot
         self.eta_dot = self.eta_dot + dt * eta_ddot
         return tau_m

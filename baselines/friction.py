@@ -32,7 +32,6 @@ import numpy as np
 
 from baselines.gains import FrictionGains
 from baselines.policy import AnalyticController
-from baselines.task_space import task_space_torque
 
 __all__ = ["FrictionCompensatedController"]
 
@@ -52,18 +51,14 @@ class FrictionCompensatedController(AnalyticController):
         self.sigma = np.zeros(m)
         self.pi_hat = self.gains.pi_hat0.copy()
 
-    def reset(self, obs: np.ndarray) -> None:
-        parts = self.split(obs)
-        x, jac = self.task.constraint.value_jacobian(self.model, parts["q"])
-        self.s_d = jac @ parts["qdot"] + self.gains.D_s * x  # s_d(t0) = s(t0): s̃(t0) = 0
+    def _reset(self, q: np.ndarray, qdot: np.ndarray) -> None:
+        x, jac = self.task.constraint.value_jacobian(self.model, q)
+        self.s_d = jac.dot(qdot) + self.gains.D_s * x  # s_d(t0) = s(t0): s̃(t0) = 0
         self.sigma = np.zeros_like(self.s_d)
         self.pi_hat = self.gains.pi_hat0.copy()
-        self._last = {}
 
-    def act(self, obs: np.ndarray) -> np.ndarray:
+    def _act(self, q: np.ndarray, qdot: np.ndarray, h_d: float) -> np.ndarray:
         g = self.gains
-        parts = self.split(obs)
-        q, qdot, h_d = parts["q"], parts["qdot"], self.desired_energy(obs)
         dec = self.task.nullspace.evaluate(q, qdot)
 
         # constraint space: dynamic sliding PID
@@ -73,21 +68,19 @@ class FrictionCompensatedController(AnalyticController):
         s_r = g.Q_s * self.sigma + s_tilde
         xdot_r = dec.xdot - s_r
         xddot_r = -g.D_s * dec.xdot - g.kappa * self.s_d - g.Q_s * sgn
-        f_x = dec.Lambda_x @ xddot_r + dec.Gamma_x @ xdot_r - g.K_s * s_r
+        f_x = dec.Lambda_x.dot(xddot_r) - g.K_s * s_r  # + Γx ẋ_r, added by task_torque
 
         # nullspace: energy regulation with adaptive friction compensation
         h = self.task.energy(q, qdot, dec.M)
         h_tilde = h - h_d
         zy = np.concatenate([dec.Z * qdot, dec.Z * np.sign(qdot)])  # (Z Y)ᵀ = Yᵀ Zᵀ
-        f_n = -g.K_H * h_tilde * dec.v - float(dec.Z @ self.task.potential.gradient(q)) - float(zy @ self.pi_hat)
-        tau = task_space_torque(dec, self.model.gravity(q), f_x, f_n)
+        f_n = -g.K_H * h_tilde * dec.v - float(dec.Z.dot(self.task.potential.gradient(q))) - float(zy.dot(self.pi_hat))
+        tau = dec.task_torque(self.model.gravity(q), f_x, f_n, xdot_r=xdot_r)
 
-        self._last = {"H": h, "v": dec.v, "s_tilde": s_tilde, "sigma": self.sigma.copy(),
-                      "pi_hat": self.pi_hat.copy()}
-        # advance the internal state over one control period
+        self._last = {"H": h, "v": dec.v, "s_tilde": s_tilde, "sigma": self.sigma, "pi_hat": self.pi_hat}
+        # advance the internal state over one control period (new arrays: diagnostics keep the old)
         self.s_d = self._decay * self.s_d
         self.sigma = self.sigma + self.dt * sgn
-        self.pi_hat = self.pi_hat + self.dt * g.P * zy * (h_tilde * dec.v)
-        if g.projection:
-            np.minimum(self.pi_hat, 0.0, out=self.pi_hat)
+        pi_hat = self.pi_hat + self.dt * g.P * zy * (h_tilde * dec.v)
+        self.pi_hat = np.minimum(pi_hat, 0.0) if g.projection else pi_hat
         return tau

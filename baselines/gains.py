@@ -247,6 +247,10 @@ class ElasticGains(Gains):
     alpha: float = scalar(0.0, unit="N m s/rad³", doc="energy transfer from the constraint space, E(13)")
     eta_d: Any = vector("n", unit="rad", doc="set point η_d (None: the environment's)")
     fd_step: float = scalar(1e-4, unit="s", strict=True, doc="step of the Taylor-curve differences")
+    discretization: str = choice("exact", "zoh", default="exact",
+                                 doc="sampled realization of the torque loop E(12b) (baselines.torque_loop)")
+    z_normalization: str = choice("unit", "cross", default="unit",
+                                  doc="nullspace base the α terms are scaled with (baselines.elastic)")
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -263,6 +267,8 @@ class CascadedGains(Gains):
     feedforward: str = choice("none", "first", "full", default="none",
                               doc="derivatives of τ_des fed forward (baselines.cascaded)")
     fd_step: float = scalar(1e-4, unit="s", strict=True, doc="step of the Taylor-curve differences")
+    discretization: str = choice("exact", "zoh", default="exact",
+                                 doc="sampled realization of the torque loop (baselines.torque_loop)")
 
 
 _FRICTION_D_S = (60.0, 50.0, 66.0, 51.0, 51.0)

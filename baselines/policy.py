@@ -10,19 +10,23 @@ The interface is the one Stable-Baselines3 uses for its policies, so ``evaluate_
 and lc-eval treat analytic and learned policies alike:
 
 - ``reset(obs)`` starts an episode (initializes ξ from the first observation);
-- ``act(obs)`` is one control tick for a single observation;
+- ``act(obs)`` is one control tick for a single observation (``reset`` must come first);
 - ``predict(obs, state=None, episode_start=None, deterministic=True)`` accepts a batch of
   observations from a vectorized environment, keeps one internal state per sub-environment
   and resets it where ``episode_start`` is true.
 
 The base class owns what every controller shares: the gains (:mod:`baselines.gains`), the
 controller's model and its view of the task (:meth:`lc_envs.tasks.LimitCycleTask.for_model`),
-reading the observation by name, the diagnostics of the last tick and the internal state.
+checking and reading the observation, the diagnostics of the last tick and the internal
+state. A bad observation (wrong shape, NaN or inf, H_d < 0) raises ``ValueError`` before any
+internal state changes, and so does a tick whose torques come out non-finite: the state is
+never poisoned.
 """
 
 from __future__ import annotations
 
 import copy
+import math
 from abc import ABC, abstractmethod
 from typing import Any, ClassVar
 
@@ -51,6 +55,8 @@ class AnalyticController(ABC):
     gains_class: ClassVar[type[Gains]]
     #: attributes that make up the internal state ξ (see ``state_dict``)
     state_attributes: ClassVar[tuple[str, ...]] = ()
+    #: the observation parts the control law reads, in the order ``_act`` receives them
+    plant_parts: ClassVar[tuple[str, ...]] = ("q", "qdot")
 
     def __init__(self, env, gains: Gains | None = None, **overrides: Any):
         plant = env.unwrapped
@@ -66,8 +72,14 @@ class AnalyticController(ABC):
         self.env_id = plant.env_id
         self.dt = plant.control_dt
         self.obs_slices = plant.obs_slices
+        #: the observation and action spaces of the environment the controller was built for
+        self.observation_space = plant.observation_space
+        self.action_space = plant.action_space
         self.action_low = plant.action_space.low.astype(np.float64)
         self.action_high = plant.action_space.high.astype(np.float64)
+        self._parts = tuple(self.obs_slices[name] for name in self.plant_parts)
+        self._h_d_index = self.obs_slices["H_d"].start
+        self._ready = False
         self.model = plant.dynamics if self.gains.nominal_model else plant.dynamics.perturbed(self.gains.model_mass_scale)
         #: the task as the controller's model sees it (its energy, nullspace terms, q̄)
         self.task = plant.task.for_model(self.model)
@@ -76,13 +88,47 @@ class AnalyticController(ABC):
 
     # --- one episode, one observation -----------------------------------------------------
 
-    @abstractmethod
     def reset(self, obs: np.ndarray) -> None:
         """Initialize the internal state from the first observation of an episode."""
+        obs = self._checked(obs)
+        self._reset(*(obs[s] for s in self._parts))
+        self._last = {}
+        self._ready = True
 
-    @abstractmethod
     def act(self, obs: np.ndarray) -> np.ndarray:
         """Motor torques [N m] for this tick; advances the internal state by one period."""
+        if not self._ready:
+            raise RuntimeError(f"{self.name}: call reset(obs) at the start of an episode before act(obs)")
+        obs = self._checked(obs)
+        u = self._act(*(obs[s] for s in self._parts), float(obs[self._h_d_index]))
+        if not math.isfinite(u.dot(u)) and not np.isfinite(u).all():
+            # _act commits the internal state only after the torques are computed; roll back
+            raise ValueError(f"{self.name}: the control law gave non-finite torques {u.tolist()} for this state")
+        return u
+
+    @abstractmethod
+    def _reset(self, *parts: np.ndarray) -> None:
+        """Initialize the internal state from the first observation's ``plant_parts``."""
+
+    @abstractmethod
+    def _act(self, *parts_and_h_d) -> np.ndarray:
+        """The torques for the ``plant_parts`` of an observation and H_d [J]; commits the
+        internal state of the next tick only once everything is computed."""
+
+    def _checked(self, obs) -> np.ndarray:
+        """The observation as float64, or ValueError naming what is wrong with it."""
+        try:
+            obs = np.asarray(obs, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(f"{self.name}: observation must be an array of numbers, got {obs!r}") from None
+        if obs.shape != self.observation_space.shape:
+            raise ValueError(f"{self.name}: observation must have shape {self.observation_space.shape} "
+                             f"({self.env_id}), got {obs.shape}")
+        if not math.isfinite(obs.dot(obs)) and not np.isfinite(obs).all():
+            raise ValueError(f"{self.name}: observation contains NaN or inf: {obs.tolist()}")
+        if obs[self._h_d_index] < 0.0:
+            raise ValueError(f"{self.name}: observation's H_d must be >= 0 J, got {obs[self._h_d_index]}")
+        return obs
 
     def diagnostics(self) -> dict[str, Any]:
         """Controller-internal quantities of the last tick, for logging and plots."""
@@ -134,7 +180,3 @@ class AnalyticController(ABC):
     def split(self, obs: np.ndarray) -> dict[str, np.ndarray]:
         """The observation as named parts (``q``, ``qdot``, ..., ``H_d``)."""
         return {k: obs[s] for k, s in self.obs_slices.items()}
-
-    def desired_energy(self, obs: np.ndarray) -> float:
-        """H_d [J] as the observation carries it."""
-        return float(obs[self.obs_slices["H_d"]][0])

@@ -18,7 +18,6 @@ import numpy as np
 
 from baselines.gains import RigidGains
 from baselines.policy import AnalyticController
-from baselines.task_space import task_space_torque
 
 __all__ = ["RigidLimitCycleController"]
 
@@ -29,19 +28,18 @@ class RigidLimitCycleController(AnalyticController):
     name = "rigid-lc"
     gains_class = RigidGains
 
-    def reset(self, obs: np.ndarray) -> None:
-        self._last = {}
+    def _reset(self, q: np.ndarray, qdot: np.ndarray) -> None:
+        pass
 
     def desired_torque(self, q: np.ndarray, qdot: np.ndarray, H_d: float) -> np.ndarray:
         """τ(q, q̇) of the control law [N m] (also the cascaded design's τ_des)."""
         g = self.gains
         dec = self.task.nullspace.evaluate(q, qdot)
         h = self.task.energy(q, qdot, dec.M)
-        f_x = -g.K_x @ dec.x - g.D_x @ dec.xdot
-        f_n = -g.K_H * (h - H_d) * dec.v - float(dec.Z @ self.task.potential.gradient(q))
+        f_x = -g.K_x.dot(dec.x) - g.D_x.dot(dec.xdot)
+        f_n = -g.K_H * (h - H_d) * dec.v - float(dec.Z.dot(self.task.potential.gradient(q)))
         self._last = {"H": h, "v": dec.v}
-        return task_space_torque(dec, self.model.gravity(q), f_x, f_n)
+        return dec.task_torque(self.model.gravity(q), f_x, f_n)
 
-    def act(self, obs: np.ndarray) -> np.ndarray:
-        parts = self.split(obs)
-        return self.desired_torque(parts["q"], parts["qdot"], self.desired_energy(obs))
+    def _act(self, q: np.ndarray, qdot: np.ndarray, H_d: float) -> np.ndarray:
+        return self.desired_torque(q, qdot, H_d)

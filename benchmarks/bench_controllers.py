@@ -24,43 +24,39 @@ import numpy as np
 from baselines import controller_names, make_controller
 from lc_envs import PLANT_IDS
 
-BLOCKS = 5
+BLOCKS = 10
 
 
-def raw_physics(env_id: str, steps: int) -> float:
-    """µs of ``mj_step`` x frame_skip (one control period) on the plant's model."""
-    plant = gym.make(env_id).unwrapped
-    data = mujoco.MjData(plant.model)
-    plant.reset(seed=0)
-    data.qpos[:] = plant.data.qpos
-    blocks = []
-    for _ in range(BLOCKS):
-        start = time.perf_counter()
-        for _ in range(steps // BLOCKS):
-            mujoco.mj_step(plant.model, data, nstep=plant.frame_skip)
-        blocks.append((time.perf_counter() - start) / (steps // BLOCKS))
-    return 1e6 * float(np.median(blocks))
+def bench(env_id: str, name: str, steps: int) -> tuple[float, float, float]:
+    """(µs of the raw physics, of act, of env.step) per control tick, measured in turns.
 
-
-def closed_loop(env_id: str, name: str, steps: int) -> tuple[float, float]:
-    """(µs of act, µs of env.step) per control tick."""
+    Blocks of closed-loop ticks alternate with blocks of raw ``mj_step`` x frame_skip on a
+    copy of the plant's data, so that the ratios hold however the machine's speed drifts.
+    """
     env = gym.make(env_id, episode_seconds=1e9).unwrapped
     ctrl = make_controller(name, env)
     obs, _ = env.reset(seed=0)
     ctrl.reset(obs)
-    act_blocks, step_blocks = [], []
+    raw_data = mujoco.MjData(env.model)
+    raw_data.qpos[:] = env.data.qpos
+    block = steps // BLOCKS
+    raw, act, step = [], [], []
     for _ in range(BLOCKS):
+        start = time.perf_counter()
+        for _ in range(block):
+            mujoco.mj_step(env.model, raw_data, nstep=env.frame_skip)
+        raw.append((time.perf_counter() - start) / block)
         t_act = t_step = 0.0
-        for _ in range(steps // BLOCKS):
+        for _ in range(block):
             t0 = time.perf_counter()
             u = ctrl.act(obs)
             t1 = time.perf_counter()
             obs, *_ = env.step(u)
             t_step += time.perf_counter() - t1
             t_act += t1 - t0
-        act_blocks.append(t_act / (steps // BLOCKS))
-        step_blocks.append(t_step / (steps // BLOCKS))
-    return 1e6 * float(np.median(act_blocks)), 1e6 * float(np.median(step_blocks))
+        act.append(t_act / block)
+        step.append(t_step / block)
+    return tuple(1e6 * float(np.median(x)) for x in (raw, act, step))
 
 
 def profile(env_id: str, name: str, steps: int) -> None:
@@ -90,9 +86,8 @@ def main(argv: list[str] | None = None) -> None:
           "env.step / raw | act / raw | closed loop / raw |")
     print("|---|---|---|---|---|---|---|---|---|")
     for env_id in PLANT_IDS:
-        raw = raw_physics(env_id, args.steps)
         for name in controller_names(env_id):
-            act, step = closed_loop(env_id, name, args.steps)
+            raw, act, step = bench(env_id, name, args.steps)
             print(f"| {env_id} | {name} | {raw:.1f} | {step:.1f} | {act:.1f} | {act + step:.1f} | "
                   f"{step / raw:.2f} | {act / raw:.2f} | {(act + step) / raw:.2f} |")
 

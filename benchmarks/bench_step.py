@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from collections.abc import Callable
 
 import gymnasium as gym
 import mujoco
@@ -23,16 +24,19 @@ import numpy as np
 from lc_envs import PLANT_IDS
 
 
-def per_call(fn, seconds: float, block: int = 200) -> float:
-    """Median µs per call of ``fn`` over blocks of ``block`` calls for about ``seconds``."""
-    times = []
+def per_call(fns: dict[str, Callable[[], object]], seconds: float, block: int = 200) -> dict[str, float]:
+    """Median µs per call of each function over blocks of ``block`` calls, the functions taking
+    turns block by block for about ``seconds`` (so that a change of the machine's speed during
+    the run affects all of them alike)."""
+    times: dict[str, list[float]] = {name: [] for name in fns}
     deadline = time.perf_counter() + seconds
-    while time.perf_counter() < deadline or len(times) < 3:
-        start = time.perf_counter()
-        for _ in range(block):
-            fn()
-        times.append((time.perf_counter() - start) / block)
-    return 1e6 * float(np.median(times))
+    while time.perf_counter() < deadline or len(times[next(iter(fns))]) < 5:
+        for name, fn in fns.items():
+            start = time.perf_counter()
+            for _ in range(block):
+                fn()
+            times[name].append((time.perf_counter() - start) / block)
+    return {name: 1e6 * float(np.median(t)) for name, t in times.items()}
 
 
 def bench(env_id: str, seconds: float) -> dict[str, float]:
@@ -43,12 +47,9 @@ def bench(env_id: str, seconds: float) -> dict[str, float]:
     zero = np.zeros(env.action_space.shape)
     model, data = env.model, mujoco.MjData(env.model)
     data.qpos[:] = env.data.qpos
-    return {
-        "raw physics": per_call(lambda: mujoco.mj_step(model, data, nstep=env.frame_skip), seconds),
-        "env.step": per_call(lambda: env.step(zero), seconds),
-        "gym.make step": per_call(lambda: wrapped.step(zero), seconds),
-        "frame_skip": env.frame_skip,
-    }
+    out = per_call({"raw physics": lambda: mujoco.mj_step(model, data, nstep=env.frame_skip),
+                    "env.step": lambda: env.step(zero), "gym.make step": lambda: wrapped.step(zero)}, seconds)
+    return {**out, "frame_skip": env.frame_skip}
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -86,11 +86,12 @@ def plot_kinetic_energy_split(trajs: Sequence[tuple[str, Trajectory]], path: Pat
 
 
 def plot_sweep(points: dict[str, list[tuple[float, float, float, float]]], parameter: str, metric: str,
-               path: Path) -> Path:
+               path: Path, log: bool = False) -> Path:
     """Metric against the swept parameter, one line per group (controller) with its 95 % CI band.
 
     Args:
         points: per group, (parameter value, mean, ci_low, ci_high) tuples.
+        log: log-log axes.
     """
     fig, ax = plt.subplots(figsize=(7, 4))
     for label, rows in points.items():
@@ -101,9 +102,12 @@ def plot_sweep(points: dict[str, list[tuple[float, float, float, float]]], param
         high = np.array([r[3] for r in rows], dtype=float)
         ax.plot(x, mean, "o-", label=label)
         ax.fill_between(x, low, high, alpha=0.2)
+    if log:
+        ax.set_xscale("log")
+        ax.set_yscale("log")
     ax.set_xlabel(parameter)
     ax.set_ylabel(metric)
-    ax.grid(True, alpha=0.3)
+    ax.grid(True, alpha=0.3, which="both")
     ax.legend()
     fig.tight_layout()
     fig.savefig(path, dpi=110)

@@ -147,7 +147,8 @@ def _write_plots(scenario: Scenario, results: list[EpisodeResult], summary, out_
                     points.setdefault(case.label, []).append((case.sweep_value, stat["mean"], stat["ci_low"],
                                                               stat["ci_high"]))
             if points:
-                figures.append(plot_sweep(points, scenario.sweep.parameter, metric, plot_dir / f"sweep_{metric}.png"))
+                figures.append(plot_sweep(points, scenario.sweep.parameter, metric, plot_dir / f"sweep_{metric}.png",
+                                          log=scenario.sweep.log))
         return figures
     for name, r in first.items():
         figures.append(plot_episode(r.trajectory, f"{name} ({r.case.controller}, seed {r.seed})",

@@ -51,10 +51,12 @@ class Case:
 
 @dataclass(frozen=True)
 class Sweep:
-    """A scenario whose cases vary one parameter: plotted as metric against parameter."""
+    """A scenario whose cases vary one parameter: plotted as metric against parameter
+    (on log-log axes with ``log``)."""
 
     parameter: str
     metrics: tuple[str, ...]
+    log: bool = False
 
 
 @dataclass(frozen=True)
@@ -147,32 +149,73 @@ ELASTIC_PAPER_ENV = {"H_d": [[0.0, 1.0], [20.0, 0.0]], "episode_seconds": 40.0, 
                      "torque_limit": 1e9, "max_joint_velocity": 1e4}
 
 
+_ZOH = {"discretization": "zoh"}
 ELASTIC_PAPER = Scenario(
     name="elastic-paper",
     description=(
         "Paper E Sec. V: ElasticArm from the paper start (off the submanifold), H_d = 1 J for 20 s then 0 for 20 s; "
-        "elastic-lc with alpha = 0 and 30, and the cascaded design (PD torque loop) at K_tau = 1e4 and 1e8, and "
-        "with full feedforward at 1e4"
+        "elastic-lc with alpha = 0 and 30 (and 30 with the alpha terms on the unnormalized nullspace base), the "
+        "cascaded design (PD torque loop) at K_tau = 1e4 and 1e8 and with full feedforward at 1e4; every design in "
+        "its exact sampled realization and, suffix -zoh, with a zero-order hold of the continuous law"
     ),
     cases=(
         Case("alpha0", _E, "elastic-lc", ELASTIC_PAPER_ENV, {"alpha": 0.0}),
         Case("alpha30", _E, "elastic-lc", ELASTIC_PAPER_ENV, {"alpha": 30.0}),
+        Case("alpha30-cross", _E, "elastic-lc", ELASTIC_PAPER_ENV, {"alpha": 30.0, "z_normalization": "cross"}),
+        Case("alpha0-zoh", _E, "elastic-lc", ELASTIC_PAPER_ENV, {"alpha": 0.0, **_ZOH}),
+        Case("alpha30-zoh", _E, "elastic-lc", ELASTIC_PAPER_ENV, {"alpha": 30.0, **_ZOH}),
         Case("cascaded-1e4", _E, "cascaded", ELASTIC_PAPER_ENV, {"K_tau": 1e4, "D_tau": 160.0, "feedforward": "none"}),
         Case("cascaded-1e8", _E, "cascaded", ELASTIC_PAPER_ENV,
              {"K_tau": 1e8, "D_tau": 16.0**3, "feedforward": "none"}),
         Case("cascaded-1e4-full", _E, "cascaded", ELASTIC_PAPER_ENV,
              {"K_tau": 1e4, "D_tau": 160.0, "feedforward": "full"}),
+        Case("cascaded-1e4-zoh", _E, "cascaded", ELASTIC_PAPER_ENV,
+             {"K_tau": 1e4, "D_tau": 160.0, "feedforward": "none", **_ZOH}),
+        Case("cascaded-1e4-full-zoh", _E, "cascaded", ELASTIC_PAPER_ENV,
+             {"K_tau": 1e4, "D_tau": 160.0, "feedforward": "full", **_ZOH}),
     ),
     expectations=(
         *(Expectation(Value(c, "constraint_rmse", phase=k), "<=", 1e-3, source="Fig. 5")
-          for c in ("alpha0", "alpha30") for k in (1, 2)),
-        *(Expectation(Value(c, "energy_rmse", phase=1), "<=", 0.01, source="Fig. 6") for c in ("alpha0", "alpha30")),
-        *(Expectation(Value(c, "H_final_mean", phase=2), "<=", 0.02, source="Fig. 6") for c in ("alpha0", "alpha30")),
-        Expectation(Value("alpha30", "ke_constraint_settle_time"), "<", Value("alpha0", "ke_constraint_settle_time"),
-                    source="Figs. 7-8"),
+          for c in ("alpha0", "alpha30", "alpha0-zoh", "alpha30-zoh") for k in (1, 2)),
+        *(Expectation(Value(c, "energy_rmse", phase=1), "<=", 0.01, source="Fig. 6")
+          for c in ("alpha0", "alpha30", "alpha0-zoh", "alpha30-zoh")),
+        *(Expectation(Value(c, "H_final_mean", phase=2), "<=", 0.02, source="Fig. 6")
+          for c in ("alpha0", "alpha30", "alpha0-zoh", "alpha30-zoh")),
+        Expectation(Value("alpha0", "energy_rmse", phase=1), "<=", 1e-4, source="exact realization: no hold offset"),
+        Expectation(Value("alpha0", "constraint_rmse", phase=1), "<=", 1e-6, source="exact realization"),
+        *(Expectation(Value(f"alpha30{s}", "ke_constraint_settle_time"), "<",
+                      Value(f"alpha0{s}", "ke_constraint_settle_time"), source="Figs. 7-8") for s in ("", "-zoh")),
         Expectation(Value("cascaded-1e8", "energy_rmse", phase=1), "<=", 0.05, source="Fig. 9"),
         Expectation(Value("cascaded-1e4", "energy_rmse", phase=1), ">=", Value("cascaded-1e8", "energy_rmse", phase=1),
                     factor=2.0, source="Fig. 9"),
+    ),
+)
+
+#: control periods of the discretization scenario [s]; the plant is integrated at 0.25 ms throughout
+CONTROL_PERIODS = (2e-3, 1e-3, 5e-4, 2.5e-4)
+_DISCRETIZATION_DESIGNS = (
+    ("elastic-lc", "elastic-lc", {}),
+    ("cascaded-full", "cascaded", {"K_tau": 1e4, "D_tau": 160.0, "feedforward": "full"}),
+    ("cascaded-none", "cascaded", {"K_tau": 1e4, "D_tau": 160.0, "feedforward": "none"}),
+)
+DISCRETIZATION = Scenario(
+    name="discretization",
+    description=(
+        "Sampled realizations against the control period (2, 1, 0.5, 0.25 ms): each elastic design with the exact "
+        "torque loop and with a zero-order hold, H_d = 1 J for 20 s from the paper start, plant at 0.25 ms"
+    ),
+    cases=tuple(
+        Case(f"{label}-{realization}@{dt * 1e3:g}ms", _E, controller,
+             {**ELASTIC_PAPER_ENV, "H_d": 1.0, "episode_seconds": 20.0, "control_dt": dt, "physics_dt": 2.5e-4},
+             {**options, "discretization": realization}, sweep_value=dt * 1e3, group=f"{label} ({realization})")
+        for label, controller, options in _DISCRETIZATION_DESIGNS for realization in ("exact", "zoh")
+        for dt in CONTROL_PERIODS
+    ),
+    sweep=Sweep("control period [ms]", ("energy_rmse", "constraint_rmse"), log=True),
+    expectations=tuple(
+        Expectation(Value(f"elastic-lc-exact@{dt * 1e3:g}ms", "energy_rmse"), "<",
+                    Value(f"elastic-lc-zoh@{dt * 1e3:g}ms", "energy_rmse"), factor=0.1,
+                    source="the hold offset removed") for dt in CONTROL_PERIODS
     ),
 )
 
@@ -255,8 +298,8 @@ DEFAULT = Scenario(
     episodes=2,
 )
 
-SCENARIOS: dict[str, Scenario] = {s.name: s for s in (DEFAULT, ELASTIC_PAPER, CASCADE_VARIANTS, FRICTION_PAPER,
-                                                      FRICTION_BIGPUSH, FRICTION_SWEEP, *SWEEPS)}
+SCENARIOS: dict[str, Scenario] = {s.name: s for s in (DEFAULT, ELASTIC_PAPER, CASCADE_VARIANTS, DISCRETIZATION,
+                                                      FRICTION_PAPER, FRICTION_BIGPUSH, FRICTION_SWEEP, *SWEEPS)}
 
 
 def get_scenario(name: str) -> Scenario:

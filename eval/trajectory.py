@@ -74,8 +74,7 @@ def rollout(env, policy, seed: int | None, record_hz: float = 1000.0, progress=N
 
     def record(info, u):
         q, qdot = plant.link_state()
-        dec = nullspace.evaluate(q, qdot, gamma=False)
-        ke_x, ke_n = dec.kinetic_energy_split()
+        ke_x, ke_n = nullspace.kinetic_energy_split(q, qdot)
         for key, value in (("t", info["time"]), ("H", info["H"]), ("H_d", info["H_d"]), ("x", info["x"]),
                            ("q", q), ("qdot", qdot), ("u", u), ("motor_power", info["motor_power"]), ("ke_constraint", ke_x),
                            ("ke_nullspace", ke_n)):

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import collections
 import dataclasses
+import math
 from abc import abstractmethod
 from importlib import resources
 from typing import Any, ClassVar
@@ -32,7 +33,7 @@ from lc_envs.dynamics import RigidBodyModel
 from lc_envs.mujoco_compat import divergence_warning
 from lc_envs.pushes import PushSchedule
 from lc_envs.schedule import EnergySchedule
-from lc_envs.tasks import LimitCycleTask, TaskTerms
+from lc_envs.tasks import LimitCycleTask
 from lc_envs.validation import as_scalar, as_vector, check_keys
 
 __all__ = ["EnvConfig", "LimitCycleEnv"]
@@ -143,12 +144,19 @@ class LimitCycleEnv(MujocoEnv):
 
         self.link_dofs = np.array([self.model.joint(j).dofadr[0] for j in self.link_joints])
         self.link_qpos = np.array([self.model.joint(j).qposadr[0] for j in self.link_joints])
+        self._q_index, self._qdot_index = _as_slice(self.link_qpos), _as_slice(self.link_dofs)
         self.dynamics = RigidBodyModel(self.xml_path, self.model)
         self.task: LimitCycleTask = self._build_task()
         self.pushes = PushSchedule(self.config.pushes, self.model, self.link_dofs)
 
         self._obs_index = self._observation_index()
         n_obs = len(self._obs_index)
+        self._obs_identity = bool(np.array_equal(self._obs_index, np.arange(n_obs)))
+        self._motor_index = _as_slice(self._motor_dofs())
+        # views into MuJoCo's state (its buffers live as long as the data): no copies per step
+        self._qpos, self._qvel = self.data.qpos, self.data.qvel
+        self._action_shape = (self.model.nu,)
+        self._vmax2 = self.config.max_joint_velocity ** 2
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(n_obs,), dtype=np.float64)
         limit = self.torque_limit
         self.action_space = spaces.Box(-limit.astype(np.float32), limit.astype(np.float32), dtype=np.float32)
@@ -181,8 +189,12 @@ class LimitCycleEnv(MujocoEnv):
         """Total mechanical energy of the plant [J] (kinetic + gravity + springs)."""
 
     @abstractmethod
+    def _motor_dofs(self) -> np.ndarray:
+        """Indices in qvel of the joints the motors drive."""
+
     def motor_velocity(self) -> np.ndarray:
         """Angular velocity of the motors [rad/s], for the motor power uᵀω."""
+        return self.data.qvel[self._motor_index].copy()
 
     # --- MuJoCo set-up ----------------------------------------------------------------------
 
@@ -218,7 +230,7 @@ class LimitCycleEnv(MujocoEnv):
 
     def link_state(self) -> tuple[np.ndarray, np.ndarray]:
         """(q, q̇) of the link joints."""
-        return self.data.qpos[self.link_qpos].copy(), self.data.qvel[self.link_dofs].copy()
+        return self.data.qpos[self._q_index].copy(), self.data.qvel[self._qdot_index].copy()
 
     # --- Gymnasium API ----------------------------------------------------------------------
 
@@ -240,9 +252,10 @@ class LimitCycleEnv(MujocoEnv):
         self._pending = collections.deque(np.zeros(self.model.nu) for _ in range(self.config.action_delay))
         if pending is not None:
             self._set_pending(pending)
-        obs = self._get_obs()
+        h_d = self.task.schedule(self.data.time)
+        obs = self._get_obs(h_d)
         self._last_obs = obs
-        info = self._task_info(self.task.terms(*self.link_state(), self.time), np.zeros(self.model.nu))
+        info = self._task_info(np.zeros(self.model.nu), h_d)
         if self.render_mode == "human":
             self.render()
         return obs, info
@@ -276,10 +289,10 @@ class LimitCycleEnv(MujocoEnv):
         if self._pending:  # actuation delay: apply the oldest pending action
             self._pending.append(u)
             u = self._pending.popleft()
-        self.data.ctrl[:] = u
         m, d = self.model, self.data
-        t_expected = d.time + self.dt
-        if self.pushes.due_before(t_expected):
+        d.ctrl[:] = u
+        t_expected = d.time + self._dt
+        if self.pushes.pushes and self.pushes.due_before(t_expected):
             for _ in range(self.frame_skip):
                 self.pushes.apply_due(m, d)
                 mujoco.mj_step(m, d)
@@ -287,19 +300,17 @@ class LimitCycleEnv(MujocoEnv):
             mujoco.mj_step(m, d, nstep=self.frame_skip)
 
         reason = self._divergence(t_expected)
-        truncated = False
         if reason is not None:
             self._needs_reset = True
-            obs = self._last_obs.copy()
-            info = {"truncation_reason": reason, "time": self.time}
-            return obs, 0.0, False, True, info
-        obs = self._get_obs()
+            return self._last_obs.copy(), 0.0, False, True, {"truncation_reason": reason, "time": self.time}
+        t = d.time
+        h_d = self.task.schedule(t)
+        obs = self._get_obs(h_d)
         self._last_obs = obs
-        terms = self.task.terms(*self.link_state(), self.time)
-        info = self._task_info(terms, u)
+        info = self._task_info(u, h_d)
         reward = info["reward_energy"] + info["reward_constraint"] + info["reward_effort"]
-        if self.time >= self.config.episode_seconds - 0.5 * self.dt:
-            truncated = True
+        truncated = t >= self.config.episode_seconds - 0.5 * self._dt
+        if truncated:
             self._needs_reset = True
             info["truncation_reason"] = "time_limit"
         if self.render_mode == "human":
@@ -311,27 +322,29 @@ class LimitCycleEnv(MujocoEnv):
             u = np.asarray(action, dtype=np.float64)
         except (TypeError, ValueError):
             raise ValueError(f"action must be an array of {self.model.nu} motor torques [N m], got {action!r}") from None
-        if u.shape != (self.model.nu,):
+        if u.shape != self._action_shape:
             raise ValueError(f"action must have shape ({self.model.nu},), got shape {u.shape}")
-        if not np.isfinite(u).all():
+        # one dot product is finite for every finite action but the huge (> 1e154 N m) ones
+        if not math.isfinite(u.dot(u)) and not np.isfinite(u).all():
             raise ValueError(f"action contains NaN or inf: {u.tolist()}")
-        return np.minimum(np.maximum(u, self._torque_low), self.torque_limit)
+        return u.clip(self._torque_low, self.torque_limit)
 
-    def _task_info(self, terms: TaskTerms, u: np.ndarray) -> dict[str, Any]:
-        cfg = self.config
-        h_tilde = terms.H_tilde
+    def _task_info(self, u: np.ndarray, h_d: float) -> dict[str, Any]:
+        cfg, qvel = self.config, self._qvel
+        h, x, xdot, v = self.task.terms(self._qpos[self._q_index], qvel[self._qdot_index])
+        h_tilde = h - h_d
         return {
-            "time": self.time,
-            "H": terms.H,
-            "H_d": terms.H_d,
+            "time": float(self.data.time),
+            "H": h,
+            "H_d": h_d,
             "H_tilde": h_tilde,
-            "x": terms.x,
-            "xdot": terms.xdot,
-            "v": terms.v,
-            "motor_power": float(u @ self.motor_velocity()),
-            "reward_energy": -cfg.energy_weight * h_tilde**2,
-            "reward_constraint": -cfg.constraint_weight * float(terms.x @ terms.x),
-            "reward_effort": -cfg.effort_weight * float(u @ u),
+            "x": x,
+            "xdot": xdot,
+            "v": v,
+            "motor_power": float(u.dot(qvel[self._motor_index])),
+            "reward_energy": -cfg.energy_weight * h_tilde * h_tilde,
+            "reward_constraint": -cfg.constraint_weight * float(x.dot(x)),
+            "reward_effort": -cfg.effort_weight * float(u.dot(u)),
         }
 
     def _divergence(self, t_expected: float) -> str | None:
@@ -340,16 +353,21 @@ class LimitCycleEnv(MujocoEnv):
         # and counting a warning; a clock that fell back is the cheap sign of that
         if d.time < t_expected - 1e-9:
             return f"diverged: MuJoCo {divergence_warning(d) or 'reset'} before t={t_expected:.4f} s"
-        speed = np.abs(d.qvel).max()
-        if not (speed <= self.config.max_joint_velocity and np.isfinite(d.qpos.sum())):  # NaN fails both
-            if not np.isfinite(speed + d.qpos.sum()):
-                return f"diverged: non-finite state at t={self.time:.4f} s"
+        qvel, qpos = self._qvel, self._qpos
+        # ‖q̇‖₂ bounds every |q̇_i|: one dot product decides the common case (NaN fails it too)
+        if qvel.dot(qvel) <= self._vmax2 and math.isfinite(qpos.dot(qpos)):
+            return None
+        if not (np.isfinite(qvel).all() and np.isfinite(qpos).all()):
+            return f"diverged: non-finite state at t={self.time:.4f} s"
+        speed = float(np.abs(qvel).max())
+        if speed > self.config.max_joint_velocity:
             return f"diverged: joint speed {speed:.1f} rad/s > max_joint_velocity at t={self.time:.4f} s"
         return None
 
-    def _get_obs(self) -> np.ndarray:
-        d = self.data
-        obs = np.concatenate((d.qpos, d.qvel, (self.task.schedule(d.time),)))[self._obs_index]
+    def _get_obs(self, h_d: float) -> np.ndarray:
+        obs = np.concatenate((self._qpos, self._qvel, (h_d,)))
+        if not self._obs_identity:
+            obs = obs.take(self._obs_index)
         if self.config.obs_noise > 0.0:
             obs[self._noise_mask] += self.config.obs_noise * self.np_random.standard_normal(int(self._noise_mask.sum()))
         return obs
@@ -365,3 +383,10 @@ class LimitCycleEnv(MujocoEnv):
                 adr, is_vel = self._state_address(key)
                 index[sl] = adr + (nq if is_vel else 0)
         return index
+
+
+def _as_slice(index: np.ndarray) -> slice | np.ndarray:
+    """A contiguous ascending index as a slice (views, no copies), any other as it is."""
+    if len(index) and np.array_equal(index, np.arange(index[0], index[0] + len(index))):
+        return slice(int(index[0]), int(index[0]) + len(index))
+    return index

@@ -11,6 +11,7 @@ choices are here:
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 
 import numpy as np
@@ -61,19 +62,20 @@ class EndEffectorHeightOrientation(Constraint):
         self.height = float(height)
         self.orientation = float(orientation)
 
-    def _x(self, p: np.ndarray, rot: np.ndarray) -> np.ndarray:
-        psi = np.arctan2(rot[0, 2], rot[2, 2])
+    def _x(self, pose: np.ndarray) -> np.ndarray:
+        rows = pose.tolist()
+        z, psi = rows[2][3], math.atan2(rows[0][2], rows[2][2])
         # wrap the orientation error to (−π, π] so that the constraint is smooth near its zero
-        dpsi = (psi - self.orientation + np.pi) % (2.0 * np.pi) - np.pi
-        return np.array([p[2] - self.height, dpsi])
+        dpsi = (psi - self.orientation + math.pi) % (2.0 * math.pi) - math.pi
+        return np.array((z - self.height, dpsi))
 
     def value_jacobian(self, model, q):
-        p, rot, jac = model.frame_jacobian(q, self.frame)
-        return self._x(p, rot), jac[2::2]  # rows z and ω_y
+        pose, jac = model.frame_jacobian(q, self.frame)
+        return self._x(pose), jac[2::2]  # rows z and ω_y
 
     def evaluate(self, model, q, qdot):
-        p, rot, jac, jac_dot = model.frame_kinematics(q, qdot, self.frame)
-        return self._x(p, rot), jac[2::2], jac_dot[2::2]  # rows z and ω_y
+        pose, jac, jac_dot = model.frame_kinematics(q, qdot, self.frame)
+        return self._x(pose), jac[2::2], jac_dot[2::2]  # rows z and ω_y
 
 
 class JointCoupling(Constraint):
@@ -105,10 +107,10 @@ class JointCoupling(Constraint):
         self._jac_dot = np.zeros_like(a)
 
     def value_jacobian(self, model, q):
-        return self.A @ (q - self.q_d), self.A
+        return self.A.dot(q - self.q_d), self.A
 
     def evaluate(self, model, q, qdot):
-        return self.A @ (q - self.q_d), self.A, self._jac_dot
+        return self.A.dot(q - self.q_d), self.A, self._jac_dot
 
 
 def project_to_submanifold(constraint: Constraint, model: RigidBodyModel, q: np.ndarray,

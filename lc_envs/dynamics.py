@@ -58,7 +58,8 @@ class RigidBodyModel:
         self._upper_only = not np.allclose(probe, probe.T)
 
     def _full(self, m: np.ndarray) -> np.ndarray:
-        return np.triu(m) + np.triu(m, 1).T if self._upper_only else m.copy()
+        # Pinocchio returns a fresh array; only version 3 needs the lower triangle filled in
+        return np.triu(m) + np.triu(m, 1).T if self._upper_only else m
 
     # --- model variants -------------------------------------------------------------------
 
@@ -104,15 +105,15 @@ class RigidBodyModel:
 
     def coriolis_matrix(self, q: np.ndarray, qdot: np.ndarray) -> np.ndarray:
         """Coriolis matrix C(q, q̇) with Ṁ = C + Cᵀ [kg m^2/s]."""
-        return pin.computeCoriolisMatrix(self.model, self.data, q, qdot).copy()
+        return pin.computeCoriolisMatrix(self.model, self.data, q, qdot)
 
     def gravity(self, q: np.ndarray) -> np.ndarray:
         """Gravity torque g(q) = ∇U_g(q) [N m]."""
-        return pin.computeGeneralizedGravity(self.model, self.data, q).copy()
+        return pin.computeGeneralizedGravity(self.model, self.data, q)
 
     def gravity_jacobian(self, q: np.ndarray) -> np.ndarray:
         """∂g/∂q = ∇²U_g(q) [N m/rad]."""
-        return pin.computeGeneralizedGravityDerivatives(self.model, self.data, q).copy()
+        return pin.computeGeneralizedGravityDerivatives(self.model, self.data, q)
 
     def potential_energy(self, q: np.ndarray) -> float:
         """Gravitational potential U_g(q) [J], zero when every centre of mass is at z = 0."""
@@ -124,42 +125,41 @@ class RigidBodyModel:
 
     def forward_dynamics(self, q: np.ndarray, qdot: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """q̈ = M⁻¹(τ − C q̇ − g) [rad/s^2] (articulated-body algorithm)."""
-        return pin.aba(self.model, self.data, q, qdot, tau).copy()
+        return pin.aba(self.model, self.data, q, qdot, tau)
 
     def forward_dynamics_derivatives(
         self, q: np.ndarray, qdot: np.ndarray, tau: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(∂q̈/∂q, ∂q̈/∂q̇, M⁻¹) of the forward dynamics at (q, q̇, τ)."""
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(q̈, ∂q̈/∂q, ∂q̈/∂q̇, M⁻¹) of the forward dynamics at (q, q̇, τ), from one pass.
+
+        The arrays are the model's scratch data: valid until its next call.
+        """
         pin.computeABADerivatives(self.model, self.data, q, qdot, tau)
-        return self.data.ddq_dq.copy(), self.data.ddq_dv.copy(), self._full(self.data.Minv)
+        data = self.data
+        return data.ddq, data.ddq_dq, data.ddq_dv, self._full(data.Minv)
 
     # --- kinematics -----------------------------------------------------------------------
 
     def frame_pose(self, q: np.ndarray, frame: int) -> tuple[np.ndarray, np.ndarray]:
         """World position [m] and rotation matrix of a frame."""
-        pin.framesForwardKinematics(self.model, self.data, q)
-        placement = self.data.oMf[frame]
+        pin.forwardKinematics(self.model, self.data, q)
+        placement = pin.updateFramePlacement(self.model, self.data, frame)
         return placement.translation.copy(), placement.rotation.copy()
 
-    def frame_jacobian(self, q: np.ndarray, frame: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Position, rotation and 6 x n LOCAL_WORLD_ALIGNED Jacobian of a frame."""
+    def frame_jacobian(self, q: np.ndarray, frame: int) -> tuple[np.ndarray, np.ndarray]:
+        """Homogeneous transform (4 x 4, world frame) and 6 x n LOCAL_WORLD_ALIGNED Jacobian of a frame."""
         pin.computeJointJacobians(self.model, self.data, q)
-        pin.updateFramePlacements(self.model, self.data)
-        placement = self.data.oMf[frame]
-        jac = pin.getFrameJacobian(self.model, self.data, frame, _LWA)
-        return placement.translation.copy(), placement.rotation.copy(), jac
+        pose = pin.updateFramePlacement(self.model, self.data, frame).np
+        return pose, pin.getFrameJacobian(self.model, self.data, frame, _LWA)
 
-    def frame_kinematics(
-        self, q: np.ndarray, qdot: np.ndarray, frame: int
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Position, rotation, 6 x n Jacobian and its time derivative of a frame.
+    def frame_kinematics(self, q: np.ndarray, qdot: np.ndarray, frame: int
+                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Homogeneous transform, 6 x n Jacobian and its time derivative of a frame.
 
         Jacobians are LOCAL_WORLD_ALIGNED: [linear velocity of the frame origin; angular
         velocity], both in world coordinates.
         """
         pin.computeJointJacobiansTimeVariation(self.model, self.data, q, qdot)
-        pin.updateFramePlacements(self.model, self.data)
-        placement = self.data.oMf[frame]
+        pose = pin.updateFramePlacement(self.model, self.data, frame).np
         jac = pin.getFrameJacobian(self.model, self.data, frame, _LWA)
-        jac_dot = pin.getFrameJacobianTimeVariation(self.model, self.data, frame, _LWA)
-        return placement.translation.copy(), placement.rotation.copy(), jac, jac_dot
+        return pose, jac, pin.getFrameJacobianTimeVariation(self.model, self.data, frame, _LWA)

@@ -143,8 +143,8 @@ class ElasticArmEnv(LimitCycleEnv):
         return (self.dynamics.kinetic_energy(q, qdot) + self.dynamics.potential_energy(q)
                 + 0.5 * float(theta_dot @ (self.motor_inertia * theta_dot)) + 0.5 * float(spring @ (self.stiffness * spring)))
 
-    def motor_velocity(self) -> np.ndarray:
-        return self.data.qvel[self.rotor_dofs]
+    def _motor_dofs(self) -> np.ndarray:
+        return self.rotor_dofs
 
     def _state_address(self, key: str) -> tuple[np.ndarray, bool]:
         return {"q": (self.link_qpos, False), "qdot": (self.link_dofs, True),

@@ -131,8 +131,8 @@ class FrictionArmEnv(LimitCycleEnv):
         q, qdot = self.link_state()
         return self.dynamics.kinetic_energy(q, qdot) + self.dynamics.potential_energy(q)
 
-    def motor_velocity(self) -> np.ndarray:
-        return self.data.qvel[self.link_dofs]
+    def _motor_dofs(self) -> np.ndarray:
+        return self.link_dofs
 
     def _state_address(self, key: str) -> tuple[np.ndarray, bool]:
         return {"q": (self.link_qpos, False), "qdot": (self.link_dofs, True)}[key]

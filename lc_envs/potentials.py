@@ -32,7 +32,7 @@ class QuadraticPotential:
 
     def value(self, q: np.ndarray) -> float:
         e = q - self.q_d
-        return 0.5 * self.stiffness * float(e @ e)
+        return 0.5 * self.stiffness * float(e.dot(e))
 
     def gradient(self, q: np.ndarray) -> np.ndarray:
         return self.stiffness * (q - self.q_d)
@@ -64,7 +64,7 @@ class ElasticPotential:
 
     def value(self, q: np.ndarray) -> float:
         e = self.eta - q
-        return self.model.potential_energy(q) + 0.5 * float(e @ (self.stiffness * e))
+        return self.model.potential_energy(q) + 0.5 * float(e.dot(self.stiffness * e))
 
     def gradient(self, q: np.ndarray) -> np.ndarray:
         return self.model.gravity(q) - self.stiffness * (self.eta - q)

@@ -20,8 +20,6 @@ all call it.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from lc_envs.constrained_minimum import ConstrainedMinimizer
@@ -31,34 +29,23 @@ from lc_envs.nullspace import NullspaceTerms
 from lc_envs.orbit import ReferenceOrbit, integrate_reference_orbit
 from lc_envs.schedule import EnergySchedule
 
-__all__ = ["LimitCycleTask", "TaskTerms", "energy"]
+__all__ = ["LimitCycleTask", "energy", "kinetic_energy"]
 
 
-def energy(mass_matrix: np.ndarray, qdot: np.ndarray, potential: float, potential_min: float) -> float:
-    """H = ½ q̇ᵀ M q̇ + U(q) − U(q̄) [J], Paper E (14), Paper F (14).
+def energy(kinetic: float, potential: float, potential_min: float) -> float:
+    """H = T + U(q) − U(q̄) [J], Paper E (14), Paper F (14).
 
     Args:
-        mass_matrix: M(q) [kg m²].
-        qdot: q̇ [rad/s].
+        kinetic: the kinetic energy T = ½ q̇ᵀ M q̇ [J] (:func:`kinetic_energy`).
         potential: U(q) [J].
         potential_min: U(q̄) [J], the potential at its constrained minimum.
     """
-    return 0.5 * float(qdot @ mass_matrix @ qdot) + potential - potential_min
+    return kinetic + potential - potential_min
 
 
-@dataclass(slots=True)
-class TaskTerms:
-    """The task quantities at one state: energy [J], constraint coordinates, velocities."""
-
-    H: float
-    H_d: float
-    x: np.ndarray
-    xdot: np.ndarray
-    v: float
-
-    @property
-    def H_tilde(self) -> float:
-        return self.H - self.H_d
+def kinetic_energy(mass_matrix: np.ndarray, qdot: np.ndarray) -> float:
+    """T = ½ q̇ᵀ M q̇ [J]."""
+    return 0.5 * float(qdot.dot(mass_matrix.dot(qdot)))
 
 
 class LimitCycleTask:
@@ -104,12 +91,12 @@ class LimitCycleTask:
 
     def energy(self, q: np.ndarray, qdot: np.ndarray, mass_matrix: np.ndarray) -> float:
         """H(q, q̇) [J] with M(q) given (callers have it from their decomposition)."""
-        return energy(mass_matrix, qdot, self.potential.value(q), self.U_min)
+        return energy(kinetic_energy(mass_matrix, qdot), self.potential.value(q), self.U_min)
 
-    def terms(self, q: np.ndarray, qdot: np.ndarray, t: float) -> TaskTerms:
-        """H, H_d(t), x, ẋ and v at (q, q̇) and time t [s]."""
-        m, x, xdot, v = self.nullspace.velocities(q, qdot)
-        return TaskTerms(H=self.energy(q, qdot, m), H_d=self.schedule(t), x=x, xdot=xdot, v=v)
+    def terms(self, q: np.ndarray, qdot: np.ndarray) -> tuple[float, np.ndarray, np.ndarray, float]:
+        """(H [J], x, ẋ, v [rad/s]) at (q, q̇), from one evaluation of M and the kinematics."""
+        kinetic, x, xdot, v = self.nullspace.velocities(q, qdot)
+        return energy(kinetic, self.potential.value(q), self.U_min), x, xdot, v
 
     def reference_orbit(self, H_d: float) -> ReferenceOrbit:
         """The desired orbit L_d at energy H_d [J] (:mod:`lc_envs.orbit`), computed once per task."""

@@ -51,14 +51,14 @@ def test_end_effector_jacobian_matches_mujoco(env, rng):
     for q, qdot in random_link_states(env, rng, 10):
         d = _mujoco_at(env, q, qdot)
         jacp, jacr = site_jacobian(env.model, d, site)
-        p, _, jac, jac_dot = env.dynamics.frame_kinematics(q, qdot, frame)
-        np.testing.assert_allclose(p, d.site_xpos[site], atol=TOL)
+        pose, jac, jac_dot = env.dynamics.frame_kinematics(q, qdot, frame)
+        np.testing.assert_allclose(pose[:3, 3], d.site_xpos[site], atol=TOL)
         np.testing.assert_allclose(jac[:3], jacp[:, dofs], atol=TOL)
         np.testing.assert_allclose(jac[3:], jacr[:, dofs], atol=TOL)
         # J̇ is the time derivative of J along q̇
         h = 1e-6
-        jp = env.dynamics.frame_jacobian(q + h * qdot, frame)[2]
-        jm = env.dynamics.frame_jacobian(q - h * qdot, frame)[2]
+        jp = env.dynamics.frame_jacobian(q + h * qdot, frame)[1]
+        jm = env.dynamics.frame_jacobian(q - h * qdot, frame)[1]
         np.testing.assert_allclose(jac_dot, (jp - jm) / (2 * h), atol=1e-7)
 
 
@@ -72,7 +72,8 @@ def test_gravity_follows_mujoco_option(env_id):
 def test_forward_dynamics_derivatives_match_finite_differences(env, rng):
     q, qdot = next(random_link_states(env, rng, 1))
     tau = rng.standard_normal(len(q))
-    dq, dv, minv = env.dynamics.forward_dynamics_derivatives(q, qdot, tau)
+    qddot, dq, dv, minv = env.dynamics.forward_dynamics_derivatives(q, qdot, tau)
+    np.testing.assert_allclose(qddot, env.dynamics.forward_dynamics(q, qdot, tau), atol=1e-10)
     h = 1e-6
     fd = np.column_stack([
         (env.dynamics.forward_dynamics(q + h * e, qdot, tau) - env.dynamics.forward_dynamics(q - h * e, qdot, tau)) / (2 * h)

@@ -6,11 +6,12 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 import pytest
+import scipy.integrate
 import scipy.linalg
 
 from baselines import make_controller
-from baselines.cascaded import exact_torque_loop
 from baselines.derivatives import link_acceleration_and_jerk, taylor_derivatives
+from baselines.torque_loop import exact_torque_loop
 from tests.conftest import steps
 
 E = "lc_envs/ElasticArm-v0"
@@ -31,47 +32,68 @@ def _closed_loop(ctrl, env, seconds, keys=("tau_tilde", "tau_tilde_dot", "eta"))
     return rows, infos
 
 
-def _tracking_error(dt):
-    """max |τ̃(t) − τ̃_E(15b)(t)| over 0.4 s, and max |τ̃|, at control period dt."""
-    env = gym.make(E, control_dt=dt, physics_dt=min(dt, 5e-4), episode_seconds=0.4)
-    ctrl = make_controller("elastic-lc", env)
-    rows, _ = _closed_loop(ctrl, env, 0.4)
-    tau = np.array([r["tau_tilde"] for r in rows])
-    tau_dot = np.array([r["tau_tilde_dot"] for r in rows])
+def _torque_errors(dt, discretization, seconds=0.4):
+    """τ̃ and τ̃̇ over the first ``seconds`` from the paper start, at control period dt."""
+    env = gym.make(E, control_dt=dt, physics_dt=min(dt, 2.5e-4), episode_seconds=seconds)
+    ctrl = make_controller("elastic-lc", env, discretization=discretization)
+    rows, _ = _closed_loop(ctrl, env, seconds)
+    return ctrl, np.array([r["tau_tilde"] for r in rows]), np.array([r["tau_tilde_dot"] for r in rows])
+
+
+def _deviation_from_e15b(dt, discretization):
+    """max |τ̃(t) − τ̃_E(15b)(t)| over 0.4 s from τ̃'s initial state, and max |τ̃|."""
+    ctrl, tau, tau_dot = _torque_errors(dt, discretization)
     a_cl = np.block([[np.zeros((3, 3)), np.eye(3)], [-np.diag(ctrl.gains.K_tau), -np.diag(ctrl.gains.D_tau)]])
     x0 = np.concatenate([tau[0], tau_dot[0]])
     predicted = np.array([scipy.linalg.expm(a_cl * k * dt) @ x0 for k in range(len(tau))])[:, :3]
     return np.abs(tau - predicted).max(), np.abs(tau).max()
 
 
-def test_torque_error_follows_e15b_and_converges_with_the_control_period():
+@pytest.mark.parametrize(("discretization", "bound"), [("exact", 0.003), ("zoh", 0.03)])
+def test_torque_error_follows_e15b_and_converges_with_the_control_period(discretization, bound):
     """τ̃ = K(θ − η) − τ_d obeys τ̃̈ + D_τ τ̃̇ + K_τ τ̃ = 0 from its initial condition (E(15b),
     with τ̈_d in E(12b)); the sampled-data deviation shrinks as the control period halves."""
-    err_1, scale = _tracking_error(1e-3)
-    err_2, _ = _tracking_error(5e-4)
+    err_1, scale = _deviation_from_e15b(1e-3, discretization)
+    err_2, _ = _deviation_from_e15b(5e-4, discretization)
     assert scale > 5.0  # τ̃(0) = Jᵀ K_x x(q0) is large: a real transient
-    assert err_1 < 0.03 * scale
+    assert err_1 < bound * scale
     assert err_2 < 0.6 * err_1
 
 
-def _v3_rises(dt):
-    env = gym.make(E, episode_seconds=1.0, control_dt=dt, physics_dt=min(dt, 5e-4))
-    ctrl = make_controller("elastic-lc", env)
-    rows, _ = _closed_loop(ctrl, env, 1.0)
-    v3 = np.array([0.5 * (r["tau_tilde_dot"] @ r["tau_tilde_dot"] + r["tau_tilde"] @ (ctrl.gains.K_tau * r["tau_tilde"]))
-                   for r in rows])
-    dv = np.diff(v3)
-    return v3, dv[dv > 0].sum()
+def _recurrence_residual(dt, discretization):
+    """max over the samples (after the first two) of e_{k+2} − tr Φ e_{k+1} + det Φ e_k, Φ the
+    sampled E(15b), relative to max |τ̃|: zero when the samples lie on a solution of E(15b)."""
+    ctrl, tau, _ = _torque_errors(dt, discretization)
+    k_tau, d_tau = ctrl.gains.K_tau[0], ctrl.gains.D_tau[0]
+    phi = scipy.linalg.expm(np.array([[0.0, 1.0], [-k_tau, -d_tau]]) * dt)
+    residual = tau[2:] - np.trace(phi) * tau[1:-1] + np.linalg.det(phi) * tau[:-2]
+    return np.abs(residual[2:]).max() / np.abs(tau).max()
 
 
-def test_v3_is_non_increasing():
-    """V_3 = ½ (τ̃̇ᵀτ̃̇ + τ̃ᵀ K_τ τ̃), E(25): V̇_3 = −τ̃̇ᵀ D_τ τ̃̇ ≤ 0. Sampled, V_3 may rise where
-    V̇_3 ≈ 0 (the first step: the arm starts at rest, τ̃̇(0) ≈ 0); those rises vanish as Δt³."""
-    v3, rises = _v3_rises(1e-3)
-    assert v3[-1] < 1e-3 * v3[0]
-    assert rises < 2e-4 * v3[0]
-    _, rises_half = _v3_rises(5e-4)
-    assert rises_half < rises / 4
+def test_exact_realization_puts_the_samples_on_solutions_of_e15b():
+    """With the exact realization the sampled torque error has E(15b)'s sampled poles: the
+    residual of their recurrence is the part of the reference's motion over a period that a
+    held torque cannot reach, third order in Δt (measured: 1.2e-4, 1.2e-5, 1.1e-6 of max |τ̃| at
+    2, 1, 0.5 ms), also at 2 ms and below the zero-order hold's at every period."""
+    residuals = {dt: _recurrence_residual(dt, "exact") for dt in (2e-3, 1e-3, 5e-4)}
+    assert residuals[1e-3] < 3e-5
+    assert residuals[2e-3] < 3e-4
+    assert residuals[1e-3] < residuals[2e-3] / 6 and residuals[5e-4] < residuals[1e-3] / 6
+    assert residuals[1e-3] < 0.5 * _recurrence_residual(1e-3, "zoh")
+
+
+def test_zero_order_hold_energy_offset_is_first_order_and_the_exact_one_second():
+    """H settles above H_d with a hold (the lagging spring torque injects energy), by an amount
+    that halves with the period; the exact realization's error falls four times per halving."""
+    offsets = {}
+    for discretization in ("exact", "zoh"):
+        for dt in (1e-3, 5e-4):
+            env = gym.make(E, H_d=1.0, episode_seconds=8.0, control_dt=dt, physics_dt=min(dt, 2.5e-4))
+            _, infos = _closed_loop(make_controller("elastic-lc", env, discretization=discretization), env, 8.0)
+            offsets[discretization, dt] = np.array([i["H"] for i in infos])[-steps(env, 2.0):].mean() - 1.0
+    assert offsets["zoh", 1e-3] > 0.002 and 1.7 < offsets["zoh", 1e-3] / offsets["zoh", 5e-4] < 2.3
+    assert abs(offsets["exact", 1e-3]) < 0.05 * offsets["zoh", 1e-3]
+    assert abs(offsets["exact", 5e-4]) < abs(offsets["exact", 1e-3]) / 3
 
 
 def test_derivatives_of_tau_d_match_an_independent_differentiation():
@@ -127,9 +149,24 @@ def test_link_jerk_matches_the_plant():
     np.testing.assert_allclose(acc[1][1], jerk_fd, rtol=1e-4, atol=1e-3)
 
 
-def test_alpha_terms_are_power_conserving(rng):
+def test_alpha_on_the_cross_product_base_is_alpha_over_its_squared_norm(rng):
+    """v scales as 1/|Z| and the α torques as 1/|Z|²: α on the unnormalized cross product of
+    J's rows is α/|Z_cross|² on the unit base."""
     env = gym.make(E)
-    ctrl = make_controller("elastic-lc", env, alpha=30.0)
+    cross = make_controller("elastic-lc", env, alpha=30.0, z_normalization="cross")
+    q = env.unwrapped.task.q_bar + 0.1 * rng.standard_normal(3)
+    qdot = rng.standard_normal(3)
+    jac = cross.task.constraint.value_jacobian(cross.model, q)[1]
+    norm = np.linalg.norm(np.cross(jac[0], jac[1]))
+    unit = make_controller("elastic-lc", env, alpha=30.0 / norm**2)
+    np.testing.assert_allclose(cross.alpha_torque(q, qdot), unit.alpha_torque(q, qdot), rtol=1e-12)
+    assert 0.4 < norm < 0.6  # |Z| ≈ 0.49 near q*
+
+
+@pytest.mark.parametrize("z_normalization", ["unit", "cross"])
+def test_alpha_terms_are_power_conserving(rng, z_normalization):
+    env = gym.make(E)
+    ctrl = make_controller("elastic-lc", env, alpha=30.0, z_normalization=z_normalization)
     for _ in range(20):
         q = env.unwrapped.task.q_bar + 0.3 * rng.standard_normal(3)
         qdot = rng.standard_normal(3)
@@ -173,10 +210,31 @@ def test_elastic_controller_validates_gains():
         make_controller("elastic-lc", gym.make("lc_envs/FrictionArm-v0"))
 
 
+def test_exact_torque_loop_sampled_map_is_the_oscillator_with_a_ramp_input():
+    """X(Δt) = A X + b u_0 + r u_1 for τ̈ = a (u_0 + u_1 t − τ), against a fine integration."""
+    a, dt = 200.0 / 0.6325, 2e-3
+    a_mat, b, r, _, _ = exact_torque_loop(a, dt, 1600.0, 64.0)
+    x0, u0, u1 = np.array([0.7, -20.0]), 3.0, 500.0
+    sol = scipy.integrate.solve_ivp(lambda t, y: [y[1], a * (u0 + u1 * t - y[0])], (0.0, dt), x0, rtol=1e-13,
+                                    atol=1e-15)
+    np.testing.assert_allclose(a_mat @ x0 + b * u0 + r * u1, sol.y[:, -1], rtol=1e-10)
+
+
+def test_a_held_pd_torque_loop_at_the_high_gain_diverges_and_the_exact_one_does_not():
+    """K_τ = 1e8 (10⁴ rad/s) at 1 ms: a zero-order hold is unstable, the exact loop is not."""
+    outcome = {}
+    for discretization in ("exact", "zoh"):
+        env = gym.make(E, H_d=1.0, episode_seconds=0.5, torque_limit=1e9, max_joint_velocity=1e4)
+        ctrl = make_controller("cascaded", env, K_tau=1e8, D_tau=4096.0, discretization=discretization)
+        _, infos = _closed_loop(ctrl, env, 0.5)
+        outcome[discretization] = infos[-1].get("truncation_reason", "")
+    assert outcome["zoh"].startswith("diverged") and outcome["exact"] == "time_limit"
+
+
 @pytest.mark.parametrize(("k_tau", "d_tau"), [(1600.0, 64.0), (1e4, 160.0), (1e8, 4096.0)])
 def test_exact_torque_loop_places_the_sampled_poles(k_tau, d_tau):
     dt = 1e-3
-    a_mat, b, gain, gamma = exact_torque_loop(200.0 / 0.6325, dt, k_tau, d_tau)
+    a_mat, b, _, gain, gamma = exact_torque_loop(200.0 / 0.6325, dt, k_tau, d_tau)
     poles = np.sort_complex(np.linalg.eigvals(a_mat - np.outer(b, gain)))
     target = np.sort_complex(np.exp(np.roots([1.0, d_tau, k_tau]) * dt))
     np.testing.assert_allclose(poles, target, atol=1e-9)

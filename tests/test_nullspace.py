@@ -23,6 +23,7 @@ def test_decomposition_identities(env, rng):
         np.testing.assert_allclose(d.J_pinv @ d.xdot + d.Z * d.v, qdot, atol=1e-10)
         ke_x, ke_n = d.kinetic_energy_split()
         np.testing.assert_allclose(ke_x + ke_n, 0.5 * qdot @ d.M @ qdot, rtol=1e-10)
+        np.testing.assert_allclose(env.task.nullspace.kinetic_energy_split(q, qdot), (ke_x, ke_n), rtol=1e-9, atol=1e-14)
 
 
 def test_gamma_blocks_from_the_general_transformation(env, rng):

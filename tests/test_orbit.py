@@ -21,8 +21,8 @@ def test_orbit_lies_on_the_submanifold_at_h_d(env_and_orbit):
     env, orbit = env_and_orbit
     task = env.unwrapped.task
     for q, qdot in zip(orbit.q[::50], orbit.qdot[::50], strict=True):
-        m, x, xdot, _ = task.nullspace.velocities(q, qdot)
-        assert 0.5 * qdot @ m @ qdot + task.potential_energy(q) == pytest.approx(orbit.H_d, rel=1e-8)
+        kinetic, x, xdot, _ = task.nullspace.velocities(q, qdot)
+        assert kinetic + task.potential_energy(q) == pytest.approx(orbit.H_d, rel=1e-8)
         assert np.linalg.norm(x) < 1e-10 and np.linalg.norm(xdot) < 1e-10
     np.testing.assert_allclose(orbit.q[0], orbit.q[-1])
     assert env.unwrapped.task.reference_orbit(orbit.H_d) is orbit  # cached
