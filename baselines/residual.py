@@ -80,11 +80,24 @@ class ResidualAction(gym.Wrapper):
         self._obs: np.ndarray | None = None
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        obs, info = self.env.reset(seed=seed, options=options)
+        """Reset the plant and the base controller; ``options["base_state"]`` (a
+        :meth:`base_state_dict`) then restores the base controller's internal state, the
+        other options go to the plant."""
+        options = dict(options or {})
+        base_state = options.pop("base_state", None)
+        if base_state is not None and self.base is None:
+            raise ValueError("options['base_state'] needs a base controller")
+        obs, info = self.env.reset(seed=seed, options=options or None)
         if self.base is not None:
             self.base.reset(obs)
+            if base_state is not None:
+                self.base.load_state_dict(base_state)
         self._obs = obs
         return obs, info
+
+    def base_state_dict(self) -> dict[str, np.ndarray] | None:
+        """A copy of the base controller's internal state (None without a base)."""
+        return None if self.base is None else self.base.state_dict()
 
     def residual_torque(self, action: np.ndarray, obs: np.ndarray) -> np.ndarray:
         """scale · r(a) [N m] for the plant state in ``obs``."""

@@ -1,24 +1,36 @@
-"""Floquet multipliers of a closed-loop limit cycle from the Jacobian of a Poincaré return map.
+"""Floquet multipliers of a closed-loop limit cycle, with the evidence that they exist.
 
 Section: Σ = {s(q) = Z(q̄)·(q − q̄) = 0, ṡ > 0}, the oscillating coordinate passing upwards
 through the potential's minimum (the fastest point of the orbit). The return map P sends a
 state just after a crossing to the state at the next crossing (linear interpolation
 between the two control ticks around it).
 
-Its Jacobian is estimated by central finite differences: from a state x* on the converged
+The Jacobian DP is estimated by central differences: from a state x* on the converged
 orbit, each plant coordinate in turn is perturbed by ±δ, the state is set through the
-environment (``env.reset(options=...)``) and the controller's internal state is restored to
-its value at x*, and the closed loop runs to the next crossing. For the full-dimensional
-first-return map the eigenvalues of DP are the Floquet multipliers, with the trivial one
-(along the flow) replaced by 0; ``floquet_max`` is the largest magnitude (< 1: the cycle
-attracts, measured per period).
+environment (``env.reset(options=...)``) with the policy's internal state restored to its
+value at x* (and, for a residual design, the base controller's inside the wrapper), and
+the closed loop runs to the next crossing. The eigenvalues of DP are the multipliers, the
+trivial one (along the flow) 0; ``floquet_max`` is the largest magnitude (< 1: the cycle
+attracts, measured per period). For dynamic controllers this is the plant block of the
+return map, the controller's state carried along from its value on the orbit.
 
-Plant coordinates are perturbed, the controller's internal state is not: for controllers
-without internal state (``rigid-lc``, ``cascaded``) DP is the closed loop's return map; for
-dynamic controllers it is the plant block of it, which leaves out the neutral directions
-(multiplier 1) of their adaptive parameters and integrators. The estimate is computed at
-the final H_d of the case, after letting the closed loop settle without pushes or
-observation noise; it is None when no oscillation is sustained.
+A multiplier is a derivative, and the closed loops here are not all smooth: Coulomb
+friction sticks and slips at the velocity reversals, and the sampled sign functions of
+Paper F's sliding PID and friction regressor switch from one tick to the next. A ±δ that
+straddles such a switch gives a difference quotient of the jump, not of the map (the
+cause of estimates that changed with the settling time: 0.11 and 4.0 for the same orbit at
+δ = 1e-5). So the result carries its own evidence (``FloquetResult.check``):
+
+1. DP at two perturbation sizes (``DELTAS``) must give the same largest multiplier within
+   ``JACOBIAN_TOLERANCE`` (relative); otherwise the return map is not differentiable at the
+   scale of the estimate, and ``floquet_max`` is None with that reason;
+2. an independent estimate: a perturbation of size ``DECAY_SIZE`` along the dominant
+   eigenvector is followed over several periods, and the fit of log‖x_k − x*_k‖ against the
+   return k (the unperturbed run's returns x*_k) gives its decay rate per period, which
+   must agree with ``floquet_max`` within ``DECAY_TOLERANCE``; otherwise None with the reason.
+
+The estimate is computed at the final H_d of a case after letting the closed loop settle
+without pushes or observation noise; it is None when no oscillation is sustained.
 
 The core (:func:`return_map_jacobian`) works on any stepped system; tests check it on the
 mass-spring system of Paper E Sec. II with u = −K_H H̃ q̇, whose non-trivial multiplier is
@@ -28,39 +40,76 @@ exp(−K_H H_d T / m).
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
-__all__ = ["FloquetResult", "return_map_jacobian", "closed_loop_floquet"]
+__all__ = ["DELTAS", "FloquetResult", "closed_loop_floquet", "return_map_jacobian"]
+
+#: perturbation sizes of the two Jacobians (state units: rad, rad/s)
+DELTAS = (1e-3, 3e-3)
+#: relative agreement of their largest multipliers
+JACOBIAN_TOLERANCE = 0.02
+#: size of the perturbation whose decay is followed, returns followed, and the agreement
+DECAY_SIZE = 2e-3
+DECAY_RETURNS = 8
+DECAY_TOLERANCE = 0.05
+#: returns whose deviation fell below this fraction of the start are noise, not decay
+DECAY_FLOOR = 1e-6
 
 
 @dataclass
 class FloquetResult:
-    multipliers: np.ndarray  # eigenvalues of DP (complex), largest magnitude first
-    period: float  # return time of x* [s]
+    """Multipliers of DP (largest magnitude first) at the first perturbation size, the
+    return time of x* [s], and the evidence (``check``)."""
+
+    multipliers: np.ndarray
+    period: float
     jacobian: np.ndarray
+    check: dict[str, Any] = field(default_factory=dict)
 
     @property
     def max_magnitude(self) -> float:
         return float(np.abs(self.multipliers[0]))
 
+    @property
+    def floquet_max(self) -> float | None:
+        """The largest non-trivial multiplier magnitude, or None where the check failed."""
+        return self.max_magnitude if self.check.get("passed", True) else None
 
-def _run_to_crossing(set_state: Callable[[np.ndarray], None], step: Callable[[], np.ndarray],
-                     section: Callable[[np.ndarray], float], x0: np.ndarray, dt: float, min_time: float,
-                     max_time: float) -> tuple[np.ndarray, float] | None:
-    """Run from x0 to the first upward crossing of the section after ``min_time``."""
+
+def _crossings(set_state, step, section, x0, dt, period_guess, count) -> list[tuple[np.ndarray, float]] | None:
+    """From x0, the (interpolated state, time) of the next ``count`` upward crossings of the
+    section, each at least half a period after the last; None if one does not come."""
     set_state(x0)
-    x_prev, s_prev, t = x0, section(x0), 0.0
-    while t < max_time:
+    out, last, t = [], 0.0, 0.0
+    x_prev, s_prev = x0, section(x0)
+    while len(out) < count:
         x = step()
         t += dt
         s = section(x)
-        if t > min_time and s_prev < 0.0 <= s:
+        if t - last > 0.5 * period_guess and s_prev < 0.0 <= s:
             f = -s_prev / (s - s_prev)
-            return x_prev + f * (x - x_prev), t - dt + f * dt
+            last = t - dt + f * dt
+            out.append((x_prev + f * (x - x_prev), last))
+        elif t - last > 3.0 * period_guess:
+            return None
         x_prev, s_prev = x, s
-    return None
+    return out
+
+
+def _jacobian(set_state, step, section, x_star, dt, period_guess, delta) -> np.ndarray | None:
+    columns = []
+    for i in range(len(x_star)):
+        e = np.zeros_like(x_star)
+        e[i] = delta[i]
+        plus = _crossings(set_state, step, section, x_star + e, dt, period_guess, 1)
+        minus = _crossings(set_state, step, section, x_star - e, dt, period_guess, 1)
+        if plus is None or minus is None:
+            return None
+        columns.append((plus[0][0] - minus[0][0]) / (2.0 * delta[i]))
+    return np.column_stack(columns)
 
 
 def return_map_jacobian(set_state: Callable[[np.ndarray], None], step: Callable[[], np.ndarray],
@@ -77,75 +126,148 @@ def return_map_jacobian(set_state: Callable[[np.ndarray], None], step: Callable[
         delta: perturbation size (scalar or per coordinate).
     """
     delta = np.broadcast_to(np.asarray(delta, dtype=float), x_star.shape)
-    reference = _run_to_crossing(set_state, step, section, x_star, dt, 0.5 * period_guess, 3.0 * period_guess)
+    reference = _crossings(set_state, step, section, x_star, dt, period_guess, 1)
     if reference is None:
         return None
-    columns = []
-    for i in range(len(x_star)):
-        e = np.zeros_like(x_star)
-        e[i] = delta[i]
-        plus = _run_to_crossing(set_state, step, section, x_star + e, dt, 0.5 * period_guess, 3.0 * period_guess)
-        minus = _run_to_crossing(set_state, step, section, x_star - e, dt, 0.5 * period_guess, 3.0 * period_guess)
-        if plus is None or minus is None:
-            return None
-        columns.append((plus[0] - minus[0]) / (2.0 * delta[i]))
-    jac = np.column_stack(columns)
+    jac = _jacobian(set_state, step, section, x_star, dt, period_guess, delta)
+    if jac is None:
+        return None
     eig = np.linalg.eigvals(jac)
-    return FloquetResult(eig[np.argsort(-np.abs(eig))], reference[1], jac)
+    return FloquetResult(eig[np.argsort(-np.abs(eig))], reference[0][1], jac)
 
 
-def closed_loop_floquet(env, policy, settle_seconds: float, seed: int = 0, delta: float = 1e-5,
+def _decay_rate(set_state, step, section, x_star, direction, dt, period_guess) -> float | None:
+    """Decay per period of a perturbation along ``direction``: the least-squares slope of
+    log‖x_k − x*_k‖ over the returns k before it reaches the noise floor."""
+    reference = _crossings(set_state, step, section, x_star, dt, period_guess, DECAY_RETURNS)
+    perturbed = _crossings(set_state, step, section, x_star + DECAY_SIZE * direction, dt, period_guess,
+                           DECAY_RETURNS)
+    if reference is None or perturbed is None:
+        return None
+    distance = np.array([np.linalg.norm(p[0] - r[0]) for p, r in zip(perturbed, reference, strict=True)])
+    usable = np.flatnonzero(distance > DECAY_FLOOR * DECAY_SIZE)
+    usable = usable[: np.argmax(np.diff(np.append(usable, -1)) != 1) + 1]  # the first unbroken run of returns
+    if len(usable) < 2:
+        return None
+    k = usable + 1.0
+    slope = np.polyfit(k, np.log(distance[usable]), 1)[0]
+    return float(np.exp(slope))
+
+
+def checked_floquet(set_state, step, section, x_star, dt, period_guess) -> FloquetResult | None:
+    """Multipliers at ``DELTAS[0]``, checked against ``DELTAS[1]`` and against the decay of a
+    perturbation (module docstring); None if the closed loop does not return to the section."""
+    results = [return_map_jacobian(set_state, step, section, x_star, dt, period_guess, d) for d in DELTAS]
+    if any(r is None for r in results):
+        return None
+    first = results[0]
+    largest = [r.max_magnitude for r in results]
+    spread = abs(largest[0] - largest[1]) / max(largest)
+    check: dict[str, Any] = {"deltas": list(DELTAS), "max_by_delta": largest, "jacobian_spread": spread,
+                             "decay_rate": None, "passed": True, "reason": None}
+    if spread > JACOBIAN_TOLERANCE:
+        check.update(passed=False, reason=(
+            f"return map not differentiable at this orbit: largest multiplier {largest[0]:.3g} at delta "
+            f"{DELTAS[0]:g}, {largest[1]:.3g} at {DELTAS[1]:g} (stick-slip or sampled sign switches)"))
+    vectors = np.linalg.eig(first.jacobian)[1]
+    dominant = np.real(vectors[:, np.argmax(np.abs(np.linalg.eigvals(first.jacobian)))])
+    rate = _decay_rate(set_state, step, section, x_star, dominant / np.linalg.norm(dominant), dt, period_guess)
+    check["decay_rate"] = rate
+    if check["passed"]:
+        if rate is None:
+            check.update(passed=False, reason="the decay of a perturbation could not be followed over two returns")
+        elif abs(rate - largest[0]) > DECAY_TOLERANCE * max(largest[0], 0.1):
+            check.update(passed=False, reason=(
+                f"the decay of a perturbation, {rate:.3g} per period, disagrees with the largest multiplier "
+                f"{largest[0]:.3g}"))
+    first.check = check
+    return first
+
+
+class _ClosedLoop:
+    """A policy in an lc_envs environment as a stepped system on the plant state, with the
+    policy's internal state (and a residual wrapper's base controller state) restored at
+    every ``set_state``."""
+
+    def __init__(self, env, policy, seed: int):
+        self.env, self.policy, self.seed = env, policy, seed
+        self.plant = env.unwrapped
+        self.slices = {k: s for k, s in self.plant.obs_slices.items() if k != "H_d"}
+        self.n_state = max(s.stop for s in self.slices.values())
+        self.obs = None
+
+    def freeze(self) -> None:
+        """Record what ``set_state`` restores: the policy's state and the pending actions."""
+        self._policy_state = self.policy.state_dict()
+        self._pending = self.plant.pending_actions()
+        self._base_state = _base_state_dict(self.env)
+
+    def set_state(self, x: np.ndarray) -> None:
+        options = {k: x[s] for k, s in self.slices.items()}
+        if self._pending:
+            options["pending_actions"] = self._pending
+        if self._base_state is not None:
+            options["base_state"] = self._base_state
+        self.obs, _ = self.env.reset(seed=self.seed, options=options)
+        self.policy.load_state_dict(self._policy_state)
+
+    def step(self) -> np.ndarray:
+        self.obs, *_ = self.env.step(self.policy.act(self.obs))
+        return self.plant.plant_state()
+
+
+def _base_state_dict(env):
+    try:
+        return env.get_wrapper_attr("base_state_dict")()
+    except AttributeError:
+        return None
+
+
+def closed_loop_floquet(env, policy, settle_seconds: float, seed: int = 0,
                         min_amplitude: float = 1e-3) -> FloquetResult | None:
-    """Floquet multipliers of ``policy`` in the lc_envs environment ``env`` (see the module docstring).
+    """Checked Floquet multipliers of ``policy`` in the lc_envs environment ``env`` (see the module docstring).
 
-    ``env`` should have a constant H_d, no pushes and no observation noise.
+    ``env`` should have a constant H_d, no pushes and no observation noise. None when the
+    closed loop does not sustain an oscillation.
     """
     plant = env.unwrapped
     orbit = plant.task.reference_orbit(plant.task.schedule(0.0))
     if orbit.period is None:
         return None
-    slices = {k: s for k, s in plant.obs_slices.items() if k != "H_d"}
-    n_state = max(s.stop for s in slices.values())
+    loop = _ClosedLoop(env, policy, seed)
+    q_slice = loop.slices["q"]
 
     def section(x):
-        return float(orbit.section(x[slices["q"]]))
+        return float(orbit.section(x[q_slice]))
 
     obs, _ = env.reset(seed=seed)
     policy.reset(obs)
-    dt = plant.control_dt
+    dt = plant.control_dt * _action_repeat(env)
     for _ in range(int(round(settle_seconds / dt))):
-        obs, _, _, truncated, info = env.step(policy.act(obs))
+        obs, _, _, truncated, _ = env.step(policy.act(obs))
         if truncated:
             return None
     # the closed loop must oscillate: find the next upward crossing
-    s_prev = section(obs)
+    s_prev = section(plant.plant_state())
     span = []
     for _ in range(int(round(3.0 * orbit.period / dt))):
         obs, _, _, truncated, _ = env.step(policy.act(obs))
         if truncated:
             return None
-        s = section(obs)
+        s = section(plant.plant_state())
         span.append(s)
         if s_prev < 0.0 <= s and 0.5 * (max(span) - min(span)) >= min_amplitude:
             break
         s_prev = s
     else:
         return None
-    x_star = obs[:n_state].copy()
-    ctrl_state = policy.state_dict()
-    pending = plant.pending_actions()
+    x_star = plant.plant_state()
+    loop.freeze()
+    return checked_floquet(loop.set_state, loop.step, section, x_star, dt, orbit.period)
 
-    current = {"obs": obs}
 
-    def set_state(x):
-        options = {k: x[s] for k, s in slices.items()}
-        if pending:
-            options["pending_actions"] = pending
-        current["obs"], _ = env.reset(seed=seed, options=options)
-        policy.load_state_dict(ctrl_state)
-
-    def step():
-        current["obs"], *_ = env.step(policy.act(current["obs"]))
-        return current["obs"][:n_state].copy()
-
-    return return_map_jacobian(set_state, step, section, x_star, dt, orbit.period, delta)
+def _action_repeat(env) -> int:
+    try:
+        return int(env.get_wrapper_attr("action_repeat"))
+    except AttributeError:
+        return 1

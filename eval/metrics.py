@@ -26,7 +26,9 @@ for the per-phase metrics). Units in brackets.
 - ``period`` [s] and ``amplitude`` [rad] of the oscillating coordinate s = Z(q̄)·(q − q̄) over
   the final window (amplitude: half its peak-to-peak range); null without an oscillation.
 - ``floquet_max``: the largest non-trivial Floquet multiplier magnitude of the closed loop
-  (:mod:`eval.floquet`), computed once per case and copied into each of its episodes.
+  (:mod:`eval.floquet`), computed once per case and copied into each of its episodes, and
+  ``floquet_check``: its evidence (the largest multiplier at two perturbation sizes, the
+  decay rate of a followed perturbation, passed, and the reason where floquet_max is null).
 - ``diverged`` (bool) and ``truncation_reason``.
 """
 
@@ -85,13 +87,14 @@ def _last_violation_time(t: np.ndarray, ok: np.ndarray) -> float | None:
 
 
 def episode_metrics(traj: Trajectory, orbits: dict[float, ReferenceOrbit] | None = None,
-                    floquet_max: float | None = None) -> dict[str, Any]:
+                    floquet: dict[str, Any] | None = None) -> dict[str, Any]:
     """All metrics of one episode (see the module docstring).
 
     Args:
         traj: the recorded episode.
         orbits: reference orbit per H_d value of the schedule (orbit metrics are null without).
-        floquet_max: the case's Floquet estimate, copied into the metrics.
+        floquet: the case's ``floquet_max`` and ``floquet_check``, copied into the metrics
+            (null without).
     """
     orbits = orbits or {}
     t = traj.t
@@ -104,7 +107,9 @@ def episode_metrics(traj: Trajectory, orbits: dict[float, ReferenceOrbit] | None
     out.setdefault("orbit_error", None)
     out["period"], out["amplitude"] = (oscillation_period_amplitude(t[final], traj.q[final], final_orbit)
                                        if final_orbit is not None else (None, None))
-    out["floquet_max"] = floquet_max
+    floquet = floquet or {}
+    out["floquet_max"] = floquet.get("floquet_max")
+    out["floquet_check"] = floquet.get("floquet_check", {"reason": "not computed (--no-floquet)"})
     tol_h = np.maximum(ENERGY_TOL_REL * traj.H_d, ENERGY_TOL_ABS)
     ok = (np.abs(traj.H - traj.H_d) <= tol_h) & (np.linalg.norm(traj.x, axis=1) <= CONSTRAINT_TOL)
     out["convergence_time"] = _last_violation_time(t, ok)

@@ -94,7 +94,7 @@ def case_env(env_id: str, env_kwargs: dict[str, Any]) -> gym.Env:
     return env
 
 
-def run_episode(case: Case, seed: int, floquet_max: float | None, progress: Callable[[int], None] | None = None
+def run_episode(case: Case, seed: int, floquet: dict[str, Any] | None, progress: Callable[[int], None] | None = None
                 ) -> tuple[dict[str, Any], Trajectory]:
     """Simulate one episode of a case; its JSON record and trajectory."""
     env = case_env(case.env_id, case.env_kwargs)
@@ -106,33 +106,31 @@ def run_episode(case: Case, seed: int, floquet_max: float | None, progress: Call
         "env": case.env_id, "controller": case.controller, "case": case.name, "seed": seed,
         "env_kwargs": case.env_kwargs, "controller_kwargs": case.controller_kwargs,
         "steps": traj.steps, "wall_seconds": traj.wall_seconds,
-        "metrics": episode_metrics(traj, orbits, floquet_max),
+        "metrics": episode_metrics(traj, orbits, floquet),
     }
     return jsonable(record), traj
 
 
-def case_floquet(case: Case, seed: int) -> float | None:
-    """floquet_max of a case at its final H_d, from a settled run without pushes or noise.
-
-    None for trained policies: their base controller's state lives inside the environment
-    wrapper, which ``reset`` re-initializes, so the return map cannot be set up through it.
-    """
+def case_floquet(case: Case, seed: int) -> dict[str, Any]:
+    """``floquet_max`` and ``floquet_check`` of a case at its final H_d, from a settled run
+    without pushes or noise (:mod:`eval.floquet`); floquet_max is None with a reason where no
+    oscillation is sustained or the estimate fails its checks."""
     from eval.floquet import closed_loop_floquet
 
-    if case.policy_dir is not None:
-        return None
     plant = case_env(case.env_id, case.env_kwargs).unwrapped
     h_d = plant.task.schedule.values[-1]
     settle = min(plant.config.episode_seconds, FLOQUET_SETTLE_SECONDS)
     if h_d <= 0.0:
-        return None
+        return {"floquet_max": None, "floquet_check": {"reason": "H_d = 0: an equilibrium, no cycle"}}
     kwargs = {**case.env_kwargs, "H_d": h_d, "pushes": None, "obs_noise": 0.0, "episode_seconds": settle + 1e4}
     env = gym.make(case.env_id, **kwargs)
     try:
         result = closed_loop_floquet(env, make_policy(case, env), settle_seconds=settle, seed=seed)
     finally:
         env.close()
-    return None if result is None else result.max_magnitude
+    if result is None:
+        return {"floquet_max": None, "floquet_check": {"reason": "no oscillation sustained after settling"}}
+    return {"floquet_max": result.floquet_max, "floquet_check": result.check}
 
 
 def episode_steps(case: Case) -> int:
@@ -145,8 +143,8 @@ def episode_steps(case: Case) -> int:
     return int(np.ceil(env.unwrapped.config.episode_seconds / (env.unwrapped.control_dt * repeat) - 1e-9))
 
 
-def _episode_task(case: Case, seed: int, floquet_max: float | None, save_dir: str | None, progress=None):
-    record, traj = run_episode(case, seed, floquet_max, progress)
+def _episode_task(case: Case, seed: int, floquet: dict[str, Any] | None, save_dir: str | None, progress=None):
+    record, traj = run_episode(case, seed, floquet, progress)
     if save_dir is not None:
         _save_trajectory(Path(save_dir), case.name, seed, traj)
     return record, traj
@@ -226,7 +224,7 @@ def run_cases(cases: Sequence[Case], seeds: Sequence[int], out_dir: Path, option
     done = {(r["case"], r["seed"]) for r in existing if r["case"] in by_name}
     results = [EpisodeResult(by_name[r["case"]], r["seed"], r, None) for r in existing if r["case"] in by_name]
     todo = [(c, s) for c in cases for s in seeds if (c.name, s) not in done]
-    floquet = {r["case"]: r["metrics"].get("floquet_max") for r in existing}
+    floquet = {r["case"]: {k: r["metrics"].get(k) for k in ("floquet_max", "floquet_check")} for r in existing}
     todo_cases = [by_name[name] for name in dict.fromkeys(c.name for c, _ in todo)]
     needs_floquet = [c for c in todo_cases if c.name not in floquet] if options.floquet else []
     save_dir = str(out_dir / "trajectories") if options.save_trajectories else None
@@ -238,7 +236,8 @@ def run_cases(cases: Sequence[Case], seeds: Sequence[int], out_dir: Path, option
                   disable=not options.show_progress, dynamic_ncols=True) as bar, EpisodeLog(path, existing) as log:
             for (case, _), value in backend.map_unordered(case_floquet, [(c, seeds[0]) for c in needs_floquet]):
                 floquet[case.name] = value
-                bar.set_postfix_str(f"floquet {case.name}: {value if value is None else round(value, 4)}")
+                shown = value["floquet_max"]
+                bar.set_postfix_str(f"floquet {case.name}: {shown if shown is None else round(shown, 4)}")
             args = [(c, s, floquet.get(c.name), save_dir) for c, s in todo]
             step_progress = bar.update if backend.serial else None
             for (case, seed, _, _), (record, traj) in backend.map_unordered(_episode_task, args, step_progress):

@@ -152,6 +152,8 @@ class LimitCycleEnv(MujocoEnv):
         self._obs_index = self._observation_index()
         n_obs = len(self._obs_index)
         self._obs_identity = bool(np.array_equal(self._obs_index, np.arange(n_obs)))
+        h_d = self.obs_slices["H_d"]
+        self._state_index = np.delete(self._obs_index, np.arange(n_obs)[h_d])
         self._motor_index = _as_slice(self._motor_dofs())
         # views into MuJoCo's state (its buffers live as long as the data): no copies per step
         self._qpos, self._qvel = self.data.qpos, self.data.qvel
@@ -227,6 +229,10 @@ class LimitCycleEnv(MujocoEnv):
     def time(self) -> float:
         """Simulated time since reset [s]."""
         return float(self.data.time)
+
+    def plant_state(self) -> np.ndarray:
+        """The plant's exact state in the observation's layout without H_d (no observation noise)."""
+        return np.concatenate((self._qpos, self._qvel)).take(self._state_index)
 
     def link_state(self) -> tuple[np.ndarray, np.ndarray]:
         """(q, q̇) of the link joints."""

@@ -7,17 +7,19 @@ import numpy as np
 import pytest
 
 from baselines import make_controller
-from eval.floquet import closed_loop_floquet, return_map_jacobian
+from eval.floquet import checked_floquet, closed_loop_floquet, return_map_jacobian
 
 
-def _mass_spring(m, k, k_h, h_d, dt):
-    """Paper E Sec. II: m q̈ + K_H H̃ q̇ + k q = 0, integrated with RK4."""
+def _mass_spring(m, k, k_h, h_d, dt, kick=0.0):
+    """Paper E Sec. II: m q̈ + K_H H̃ q̇ + k q = u, integrated with RK4; ``kick`` adds a sampled
+    sign function u = −kick·sgn(H̃ rounded to 1e-4 J) q̇, a map that is not differentiable."""
     state = {"x": np.zeros(2)}
 
     def f(x):
         q, qdot = x
         h = 0.5 * (m * qdot * qdot + k * q * q)
-        return np.array([qdot, -(k_h * (h - h_d) * qdot + k * q) / m])
+        switch = kick * np.sign(np.round((h - h_d) / 1e-4)) * qdot
+        return np.array([qdot, -(k_h * (h - h_d) * qdot + k * q + switch) / m])
 
     def set_state(x):
         state["x"] = np.array(x, dtype=float)
@@ -68,3 +70,46 @@ def test_rigid_law_energy_multiplier_on_the_frictionless_arm():
 def test_no_multiplier_without_oscillation():
     env = gym.make("lc_envs/FrictionArm-v0", H_d=0.0, episode_seconds=1e4)
     assert closed_loop_floquet(env, make_controller("friction-lc", env), settle_seconds=1.0) is None
+
+
+def _floquet(env_id, controller, settle, **env_kwargs):
+    env = gym.make(env_id, episode_seconds=1e4, initial_state="random", **env_kwargs)
+    return closed_loop_floquet(env, make_controller(controller, env), settle_seconds=settle, seed=0)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("env_id", "controller"), [("lc_envs/ElasticArm-v0", "elastic-lc"),
+                                                     ("lc_envs/ElasticArm-v0", "cascaded")])
+def test_the_same_orbit_gives_the_same_multiplier_whatever_the_settling(env_id, controller):
+    """10, 20 and 40 s of settling reach the same orbit; its multiplier agrees within 5 %, and
+    with the decay of a perturbation followed over several periods."""
+    results = [_floquet(env_id, controller, settle) for settle in (10.0, 20.0, 40.0)]
+    values = [r.floquet_max for r in results]
+    assert all(v is not None for v in values), [r.check for r in results]
+    assert max(values) <= 1.05 * min(values) and max(values) < 1.0
+    for r in results:
+        assert abs(r.check["decay_rate"] - r.floquet_max) <= 0.05 * r.floquet_max
+
+
+@pytest.mark.slow
+def test_stick_slip_makes_the_multiplier_undefined_and_says_so():
+    """friction-lc with Coulomb friction: the largest multiplier depends on the perturbation size
+    (stick-slip, sampled sign switches), so floquet_max is null with that reason, the same after
+    10, 20 and 40 s; rigid-lc there sustains no oscillation at all."""
+    results = [_floquet("lc_envs/FrictionArm-v0", "friction-lc", settle) for settle in (10.0, 20.0, 40.0)]
+    for r in results:
+        assert r.floquet_max is None and "not differentiable" in r.check["reason"]
+        assert 0.0 < r.check["decay_rate"] < 1.0  # the orbit still attracts a finite perturbation
+    assert all(_floquet("lc_envs/FrictionArm-v0", "rigid-lc", settle) is None for settle in (10.0, 20.0))
+
+
+def test_the_check_rejects_a_map_whose_derivative_depends_on_the_perturbation():
+    """A deliberately non-smooth map: the mass-spring system with a sign switch in its input
+    makes the two Jacobians disagree; the smooth one passes."""
+    m, k, h_d, dt = 2.0, 8.0, 0.5, 1e-3
+    period = 2 * np.pi * np.sqrt(m / k)
+    x_star = np.array([0.0, np.sqrt(2 * h_d / m)])
+    for kick, passes in ((0.0, True), (0.2, False)):
+        set_state, step = _mass_spring(m, k, 0.5, h_d, dt, kick=kick)
+        result = checked_floquet(set_state, step, lambda x: x[0], x_star, dt, period)
+        assert result.check["passed"] is passes, result.check
