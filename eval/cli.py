@@ -135,7 +135,8 @@ def main(argv: list[str] | None = None) -> int:
         out_dir = args.out or Path("runs") / scenario.name
         seeds = list(range(args.seed, args.seed + episodes))
         options = RunOptions(workers=args.workers, backend=args.backend, ray_address=args.ray_address,
-                             floquet=not args.no_floquet, save_trajectories=args.save_trajectories,
+                             floquet=not args.no_floquet and scenario.floquet,
+                             save_trajectories=args.save_trajectories,
                              show_progress=not args.quiet)
         if not (args.resume and (out_dir / "run.json").exists()):
             write_run_info(out_dir, scenario, seeds, argv)

@@ -29,6 +29,9 @@ for the per-phase metrics). Units in brackets.
   (:mod:`eval.floquet`), computed once per case and copied into each of its episodes, and
   ``floquet_check``: its evidence (the largest multiplier at two perturbation sizes, the
   decay rate of a followed perturbation, passed, and the reason where floquet_max is null).
+- ``cycle_reached`` (1 or 0; its mean over seeds is a success fraction): the episode did not
+  diverge and over the final window |H_final_mean − H_d| ≤ 5 % H_d and constraint_rmse ≤
+  1e-3 (``CYCLE_ENERGY_TOL``, ``CYCLE_CONSTRAINT_TOL``), the criterion of the envelope maps.
 - ``diverged`` (bool) and ``truncation_reason``.
 """
 
@@ -47,16 +50,17 @@ __all__ = ["FINAL_WINDOW", "METRIC_NAMES", "METRIC_UNITS", "episode_metrics", "o
 FINAL_WINDOW = 0.2
 ENERGY_TOL_REL, ENERGY_TOL_ABS, CONSTRAINT_TOL = 0.05, 0.005, 5e-3
 KE_SETTLE_FRACTION = 0.01
+CYCLE_ENERGY_TOL, CYCLE_CONSTRAINT_TOL = 0.05, 1e-3
 
 #: scalar metrics every episode has (null where undefined)
 METRIC_NAMES = ("energy_rmse", "H_final_mean", "constraint_rmse", "convergence_time", "torque_sq_integral",
                 "motor_work_pos", "peak_torque", "motor_power_final", "ke_constraint_settle_time", "orbit_error",
-                "period", "amplitude", "floquet_max")
+                "period", "amplitude", "floquet_max", "cycle_reached")
 #: the unit of each metric, for table headers
 METRIC_UNITS = {"energy_rmse": "J", "H_final_mean": "J", "constraint_rmse": "x", "convergence_time": "s",
                 "torque_sq_integral": "N² m² s", "motor_work_pos": "J", "peak_torque": "N m", "motor_power_final": "W",
                 "ke_constraint_settle_time": "s", "orbit_error": "rad", "period": "s", "amplitude": "rad",
-                "floquet_max": "–"}
+                "floquet_max": "–", "cycle_reached": "–"}
 
 
 def _window(t: np.ndarray, start: float, stop: float) -> np.ndarray:
@@ -109,7 +113,7 @@ def episode_metrics(traj: Trajectory, orbits: dict[float, ReferenceOrbit] | None
                                        if final_orbit is not None else (None, None))
     floquet = floquet or {}
     out["floquet_max"] = floquet.get("floquet_max")
-    out["floquet_check"] = floquet.get("floquet_check", {"reason": "not computed (--no-floquet)"})
+    out["floquet_check"] = floquet.get("floquet_check", {"reason": "not computed in this run"})
     tol_h = np.maximum(ENERGY_TOL_REL * traj.H_d, ENERGY_TOL_ABS)
     ok = (np.abs(traj.H - traj.H_d) <= tol_h) & (np.linalg.norm(traj.x, axis=1) <= CONSTRAINT_TOL)
     out["convergence_time"] = _last_violation_time(t, ok)
@@ -126,6 +130,10 @@ def episode_metrics(traj: Trajectory, orbits: dict[float, ReferenceOrbit] | None
             phases.append({"H_d": h_d, "start": start, "stop": stop,
                            **_window_metrics(traj, mask, orbits.get(float(h_d)))})
     out["phases"] = phases
+    h_d_final = float(traj.H_d[-1])
+    out["cycle_reached"] = float(not out["diverged"] and h_d_final > 0.0
+                                 and abs(out["H_final_mean"] - h_d_final) <= CYCLE_ENERGY_TOL * h_d_final
+                                 and out["constraint_rmse"] <= CYCLE_CONSTRAINT_TOL)
     return out
 
 

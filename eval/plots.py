@@ -14,7 +14,8 @@ import numpy as np  # noqa: E402
 
 from eval.trajectory import Trajectory  # noqa: E402
 
-__all__ = ["slug", "plot_episode", "plot_energy_comparison", "plot_kinetic_energy_split", "plot_sweep"]
+__all__ = ["plot_energy_comparison", "plot_envelope_boundaries", "plot_envelope_maps", "plot_episode",
+           "plot_kinetic_energy_split", "plot_sweep", "slug"]
 
 
 def slug(name: str) -> str:
@@ -109,6 +110,60 @@ def plot_sweep(points: dict[str, list[tuple[float, float, float, float]]], param
     ax.set_ylabel(metric)
     ax.grid(True, alpha=0.3, which="both")
     ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _grid_axes(ax, x_values, y_values, x_label, y_label):
+    ax.set_xticks(range(len(x_values)), [f"{v:g}" for v in x_values], rotation=45)
+    ax.set_yticks(range(len(y_values)), [f"{v:g}" for v in y_values])
+    ax.set_xlabel(x_label)
+    ax.set_ylabel(y_label)
+
+
+def plot_envelope_maps(maps: dict[str, dict[str, np.ndarray]], x_values: Sequence[float], y_values: Sequence[float],
+                       x_label: str, y_label: str, path: Path) -> Path:
+    """Per group (a row) the success fraction and the relative energy error |H_final_mean − H_d|/H_d
+    on the grid (cells in the order of the values, x along the columns).
+
+    Args:
+        maps: per group, ``success`` and ``energy_error`` arrays of shape (len(y), len(x)).
+    """
+    fig, axes = plt.subplots(len(maps), 2, figsize=(11, 4.2 * len(maps)), squeeze=False)
+    for row, (label, grid) in zip(axes, maps.items(), strict=True):
+        image = row[0].imshow(grid["success"], origin="lower", vmin=0.0, vmax=1.0, cmap="RdYlGn", aspect="auto")
+        for (i, j), value in np.ndenumerate(grid["success"]):
+            if np.isfinite(value):
+                row[0].text(j, i, f"{value:.2g}", ha="center", va="center", fontsize="x-small")
+        fig.colorbar(image, ax=row[0], label="cycle reached (fraction of starts)")
+        error = np.clip(grid["energy_error"], 1e-5, 10.0)
+        image = row[1].imshow(np.log10(error), origin="lower", vmin=-5, vmax=1, cmap="viridis_r", aspect="auto")
+        fig.colorbar(image, ax=row[1], label="log10 |H_final_mean − H_d| / H_d")
+        for ax, title in zip(row, ("success", "energy error"), strict=True):
+            _grid_axes(ax, x_values, y_values, x_label, y_label)
+            ax.set_title(f"{label}: {title}", fontsize="medium")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def plot_envelope_boundaries(maps: dict[str, dict[str, np.ndarray]], x_values: Sequence[float],
+                             y_values: Sequence[float], x_label: str, y_label: str, path: Path) -> Path:
+    """The success boundary (half of the starts reach the cycle) of every group on one grid."""
+    fig, ax = plt.subplots(figsize=(7, 5))
+    for k, (label, grid) in enumerate(maps.items()):
+        color = f"C{k}"
+        success = np.nan_to_num(grid["success"], nan=0.0)
+        if success.min() < 0.5 < success.max():
+            ax.contour(success, levels=[0.5], colors=[color], linewidths=2.0)
+        inside = np.argwhere(success >= 0.5)
+        ax.scatter(inside[:, 1] + 0.08 * (k - 1), inside[:, 0], s=18, color=color, label=f"{label} (≥ half reach it)")
+    _grid_axes(ax, x_values, y_values, x_label, y_label)
+    ax.set_title("where each design sustains the cycle (boundary: half of the starts)", fontsize="medium")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize="small")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

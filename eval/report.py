@@ -24,7 +24,15 @@ from typing import Any
 
 import numpy as np
 
-from eval.plots import plot_energy_comparison, plot_episode, plot_kinetic_energy_split, plot_sweep, slug
+from eval.plots import (
+    plot_energy_comparison,
+    plot_envelope_boundaries,
+    plot_envelope_maps,
+    plot_episode,
+    plot_kinetic_energy_split,
+    plot_sweep,
+    slug,
+)
 from eval.records import jsonable, read_episodes, versions
 from eval.runner import EpisodeResult
 from eval.scenarios import Case, Scenario, get_scenario
@@ -138,6 +146,8 @@ def _write_plots(scenario: Scenario, results: list[EpisodeResult], summary, out_
     for r in results:  # the first seed of each case that has a trajectory
         if r.trajectory is not None and (r.case.name not in first or r.seed < first[r.case.name].seed):
             first[r.case.name] = r
+    if scenario.grid is not None:
+        return _grid_plots(scenario, summary, plot_dir)
     if scenario.sweep is not None:
         for metric in scenario.sweep.metrics:
             points: dict[str, list[tuple[float, float, float, float]]] = {}
@@ -162,3 +172,24 @@ def _write_plots(scenario: Scenario, results: list[EpisodeResult], summary, out_
         figures.insert(1, plot_kinetic_energy_split(elastic, plot_dir / "kinetic_energy.png"))
     return figures
 
+
+
+def _grid_plots(scenario: Scenario, summary, plot_dir: Path) -> list[Path]:
+    """The envelope maps of a grid scenario and the overlay of their success boundaries."""
+    grid = scenario.grid
+    xs = sorted({c.grid_value[0] for c in scenario.cases})
+    ys = sorted({c.grid_value[1] for c in scenario.cases})
+    maps: dict[str, dict[str, np.ndarray]] = {}
+    for case in scenario.cases:
+        grids = maps.setdefault(case.label, {"success": np.full((len(ys), len(xs)), np.nan),
+                                             "energy_error": np.full((len(ys), len(xs)), np.nan)})
+        metrics = summary.get(case.name, {}).get("metrics", {})
+        x, y = case.grid_value
+        cell = (ys.index(y), xs.index(x))
+        if metrics.get("cycle_reached", {}).get("mean") is not None:
+            grids["success"][cell] = metrics["cycle_reached"]["mean"]
+        if metrics.get("H_final_mean", {}).get("mean") is not None:
+            grids["energy_error"][cell] = abs(metrics["H_final_mean"]["mean"] - x) / x
+    return [plot_envelope_maps(maps, xs, ys, grid.x_parameter, grid.y_parameter, plot_dir / "envelope_maps.png"),
+            plot_envelope_boundaries(maps, xs, ys, grid.x_parameter, grid.y_parameter,
+                                     plot_dir / "envelope_boundaries.png")]

@@ -14,7 +14,7 @@ from typing import Any
 from eval.expectations import Expectation, Value
 from lc_envs.registration import ELASTIC_ARM, FRICTION_ARM
 
-__all__ = ["SCENARIOS", "Case", "Scenario", "Sweep", "get_scenario"]
+__all__ = ["SCENARIOS", "Case", "Grid", "Scenario", "Sweep", "get_scenario"]
 
 
 @dataclass(frozen=True)
@@ -29,9 +29,11 @@ class Case:
         controller_kwargs: overrides for ``baselines.make_controller``.
         record_hz: recorded samples per simulated second (metrics use the recorded series).
         sweep_value: the swept parameter's value, in a sweep scenario.
-        group: the line this case belongs to in a sweep plot (default: the controller).
+        group: the line this case belongs to in a sweep plot, or the map in a grid scenario
+            (default: the controller).
         policy_dir: an ``lc-train`` run directory: the case runs that trained policy (on the
             residual environment ``env_id``) instead of a registry controller.
+        grid_value: the (x, y) point of a grid scenario.
     """
 
     name: str
@@ -43,6 +45,7 @@ class Case:
     sweep_value: float | None = None
     group: str | None = None
     policy_dir: str | None = None
+    grid_value: tuple[float, float] | None = None
 
     @property
     def label(self) -> str:
@@ -60,6 +63,18 @@ class Sweep:
 
 
 @dataclass(frozen=True)
+class Grid:
+    """A scenario whose cases cover a grid of two parameters: one map per group (success
+    fraction ``cycle_reached`` and the relative energy error), and the success boundaries of
+    all groups overlaid."""
+
+    x_parameter: str
+    y_parameter: str
+    x_log: bool = False
+    y_log: bool = False
+
+
+@dataclass(frozen=True)
 class Scenario:
     name: str
     description: str
@@ -67,6 +82,9 @@ class Scenario:
     episodes: int = 1
     expectations: tuple[Expectation, ...] = ()
     sweep: Sweep | None = None
+    grid: Grid | None = None
+    #: compute Floquet multipliers (off for maps of hundreds of cases: their runs decide success)
+    floquet: bool = True
 
 
 # --- Paper F Sec. IV in simulation ----------------------------------------------------------
@@ -282,6 +300,71 @@ SWEEPS = (
            metrics=("energy_rmse", "H_final_mean", "orbit_error")),
 )
 
+# --- envelope maps: where each design sustains the cycle ----------------------------------------
+
+#: desired energies of the maps [J]: well below and above each arm's default (0.2 J, 1 J)
+ENVELOPE_H_D = {_F: (0.025, 0.05, 0.1, 0.15, 0.2, 0.3, 0.5, 0.8), _E: (0.1, 0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0)}
+#: plant friction f_v = f_c on every joint [N m s/rad, N m] (default 0.25)
+ENVELOPE_FRICTION = (0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.4, 0.5)
+#: controller-model mass scales (the plant is nominal)
+ENVELOPE_MASS = (0.7, 0.8, 0.9, 0.95, 1.05, 1.1, 1.2, 1.3)
+#: episodes long enough for the decision: the adaptive law needs ~10 s from a random start
+ENVELOPE_SECONDS = {_F: 15.0, _E: 8.0}
+_MAP_RECORD_HZ = 200.0
+
+
+def _envelope(name: str, description: str, env_id: str, groups, y_values, y_apply, y_parameter: str,
+              y_log: bool = False) -> Scenario:
+    cases = []
+    for label, controller, options in groups:
+        for y in y_values:
+            env_update, ctrl_update = y_apply(y)
+            for h_d in ENVELOPE_H_D[env_id]:
+                cases.append(Case(f"{label}@H_d={h_d:g},{y_parameter.split()[0]}={y:g}", env_id, controller,
+                                  {"H_d": h_d, "episode_seconds": ENVELOPE_SECONDS[env_id], "initial_state": "random",
+                                   **env_update}, {**options, **ctrl_update}, record_hz=_MAP_RECORD_HZ,
+                                  group=label, grid_value=(h_d, y)))
+    return Scenario(name=name, description=description, cases=tuple(cases), episodes=3,
+                    grid=Grid("H_d [J]", y_parameter, x_log=True, y_log=y_log), floquet=False)
+
+
+ENVELOPE_FRICTION_MAP = _envelope(
+    "envelope-friction",
+    "Where Paper F's designs sustain the cycle: FrictionArm, H_d (0.025 ... 0.8 J) x plant friction f_v = f_c "
+    "(0.05 ... 0.5), rigid-lc, friction-lc and friction-lc with projection, 3 seeded random starts per point, 15 s",
+    _F, (("rigid-lc", "rigid-lc", {}), ("friction-lc", "friction-lc", {}),
+         ("friction-lc+projection", "friction-lc", {"projection": True})),
+    ENVELOPE_FRICTION, lambda f: ({"viscous_friction": f, "coulomb_friction": f}, {}), "friction f_v = f_c")
+ENVELOPE_ELASTIC_MAP = _envelope(
+    "envelope-elastic",
+    "Where Paper E's designs sustain the cycle: ElasticArm, H_d (0.1 ... 4 J) x controller-model mass scale "
+    "(0.7 ... 1.3, plant nominal), elastic-lc and the cascade with and without feedforward, 3 seeded random starts "
+    "per point, 8 s",
+    _E, (("elastic-lc", "elastic-lc", {}), ("cascaded-none", "cascaded", {"feedforward": "none"}),
+         ("cascaded-full", "cascaded", {"feedforward": "full"})),
+    ENVELOPE_MASS, lambda s: ({}, {"model_mass_scale": s}), "mass scale of the controller's model")
+
+#: random-start noise levels of the basin curves [rad, rad/s]
+BASIN_NOISE = (0.02, 0.05, 0.1, 0.2, 0.3, 0.5)
+BASIN = Scenario(
+    name="basin",
+    description=(
+        "Basins of attraction: the fraction of seeded random starts that reach the cycle as the start's distance from "
+        "the submanifold grows (reset_noise_scale), each analytic controller on its arm at its default H_d, 20 starts "
+        "per level"
+    ),
+    cases=tuple(
+        Case(f"{controller}@{noise:g}", env_id, controller,
+             {"episode_seconds": ENVELOPE_SECONDS[env_id], "initial_state": "random", "reset_noise_scale": noise},
+             record_hz=_MAP_RECORD_HZ, sweep_value=noise, group=controller)
+        for env_id, controllers in ((_F, ("rigid-lc", "friction-lc")), (_E, ("elastic-lc", "cascaded")))
+        for controller in controllers for noise in BASIN_NOISE
+    ),
+    episodes=20,
+    sweep=Sweep("random-start noise std [rad, rad/s]", ("cycle_reached",)),
+    floquet=False,
+)
+
 # --- the quick default run -------------------------------------------------------------------
 
 _QUICK_ELASTIC = {"episode_seconds": 5.0, "initial_state": "random"}
@@ -299,7 +382,8 @@ DEFAULT = Scenario(
 )
 
 SCENARIOS: dict[str, Scenario] = {s.name: s for s in (DEFAULT, ELASTIC_PAPER, CASCADE_VARIANTS, DISCRETIZATION,
-                                                      FRICTION_PAPER, FRICTION_BIGPUSH, FRICTION_SWEEP, *SWEEPS)}
+                                                      FRICTION_PAPER, FRICTION_BIGPUSH, FRICTION_SWEEP, *SWEEPS,
+                                                      ENVELOPE_FRICTION_MAP, ENVELOPE_ELASTIC_MAP, BASIN)}
 
 
 def get_scenario(name: str) -> Scenario:
