@@ -42,7 +42,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from lc_envs.registration import ELASTIC_ARM, FRICTION_ARM
-from lc_envs.validation import as_matrix_spd, as_scalar, as_vector, check_keys
+from lc_envs.validation import as_matrix_spd, as_scalar, as_vector, check_keys, numeric_array
 
 __all__ = ["DEFAULT_GAINS", "CascadedGains", "ElasticGains", "FrictionGains", "Gains", "RigidGains"]
 
@@ -73,10 +73,7 @@ class _Array:
     def check(self, value: Any, name: str) -> np.ndarray | None:
         if value is None and self.optional:
             return None
-        try:
-            arr = np.array(value, dtype=float)
-        except (TypeError, ValueError):
-            raise ValueError(f"{name} must be a number, a sequence of numbers or a matrix, got {value!r}") from None
+        arr = numeric_array(value, name, "a number, a sequence of numbers or a matrix").copy()
         if arr.ndim > (2 if self.kind == "spd" else 1) or not np.all(np.isfinite(arr)):
             raise ValueError(f"{name} must be finite and " + ("a number, a vector or a square matrix"
                                                               if self.kind == "spd" else "a number or a vector"))

@@ -32,12 +32,33 @@ def algorithm_class(name: str):
     return {"sac": SAC, "td3": TD3, "ppo": PPO}[name]
 
 
-def read_config(directory: str | Path) -> dict[str, Any]:
-    """The ``config.json`` of a training run."""
-    path = Path(directory) / "config.json"
-    if not path.exists():
-        raise ValueError(f"{directory} is not an lc-train output directory (no config.json)")
-    return json.loads(path.read_text())
+#: the keys of ``config.json`` that evaluating a run needs
+CONFIG_KEYS = ("env_id", "env_kwargs", "algo", "base")
+
+
+def read_config(directory: str | Path, model_file: str = "model.zip") -> dict[str, Any]:
+    """The ``config.json`` of a training run, checked: the keys evaluation needs, a known
+    algorithm and the model file.
+
+    Raises:
+        ValueError: naming what is missing or wrong.
+    """
+    directory = Path(directory)
+    path = directory / "config.json"
+    if not path.is_file():
+        raise ValueError(f"{directory} is not an lc-train run directory (no config.json)")
+    try:
+        config = json.loads(path.read_text())
+    except json.JSONDecodeError as err:
+        raise ValueError(f"{path} is not valid JSON: {err}") from None
+    missing = [k for k in CONFIG_KEYS if not isinstance(config, dict) or k not in config]
+    if missing:
+        raise ValueError(f"{path} lacks {', '.join(missing)}: not a complete lc-train run")
+    if config["algo"] not in ALGORITHMS:
+        raise ValueError(f"{path}: algo must be one of {', '.join(ALGORITHMS)}, got {config['algo']!r}")
+    if not (directory / model_file).is_file():
+        raise ValueError(f"{directory} holds no {model_file} (the run has not saved a model)")
+    return config
 
 
 class SB3Policy:
@@ -54,6 +75,16 @@ class SB3Policy:
     def __init__(self, model, normalizer=None):
         self.model = model
         self.normalizer = normalizer
+
+    @property
+    def observation_space(self):
+        return self.model.observation_space
+
+    def check_env(self, env) -> None:
+        """Raise ValueError if ``env``'s observations are not laid out as the model's."""
+        if env.observation_space.shape != self.model.observation_space.shape:
+            raise ValueError(f"the policy's observations have shape {self.model.observation_space.shape}, the "
+                             f"environment's {env.observation_space.shape}: another observation layout")
 
     def reset(self, obs: np.ndarray) -> None:
         """Nothing to initialize: the base controller's state lives in the environment wrapper."""
@@ -81,7 +112,7 @@ class LearnedPolicy(SB3Policy):
 
     def __init__(self, directory: str | Path, model_file: str = "model.zip"):
         self.directory = Path(directory)
-        self.config = read_config(self.directory)
+        self.config = read_config(self.directory, model_file)
         model = algorithm_class(self.config["algo"]).load(self.directory / model_file, device="cpu")
         normalizer = None
         stats_path = self.directory / "vecnormalize.pkl"
@@ -89,6 +120,12 @@ class LearnedPolicy(SB3Policy):
             with stats_path.open("rb") as f:
                 normalizer = pickle.load(f)  # VecNormalize without its environment: statistics only
         super().__init__(model, normalizer)
+
+    def check_env(self, env) -> None:
+        """Raise ValueError if ``env`` is not the environment the policy was trained on."""
+        if env.unwrapped.spec is not None and env.spec is not None and env.spec.id != self.env_id:
+            raise ValueError(f"the policy in {self.directory} was trained on {self.env_id}, not on {env.spec.id}")
+        super().check_env(env)
 
     @property
     def env_id(self) -> str:

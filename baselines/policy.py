@@ -59,9 +59,9 @@ class AnalyticController(ABC):
     plant_parts: ClassVar[tuple[str, ...]] = ("q", "qdot")
 
     def __init__(self, env, gains: Gains | None = None, **overrides: Any):
-        plant = env.unwrapped
+        plant = getattr(env, "unwrapped", None)
         if not isinstance(plant, LimitCycleEnv):
-            raise TypeError(f"{type(self).__name__} needs an lc_envs environment, got {type(plant).__name__}")
+            raise TypeError(f"{self.name} needs an lc_envs environment (gym.make('lc_envs/...')), got {env!r}")
         if gains is None:
             if (plant.env_id, self.name) not in DEFAULT_GAINS:
                 raise ValueError(f"controller {self.name!r} has no default gains for {plant.env_id}")
@@ -142,6 +142,18 @@ class AnalyticController(ABC):
         """Restore an internal state from ``state_dict``."""
         for name in self.state_attributes:
             setattr(self, name, np.array(state[name], dtype=float, copy=True))
+
+    def check_env(self, env) -> None:
+        """Raise ValueError if ``env`` is not an environment of the kind the controller was built for.
+
+        A bare observation vector does not say which environment it came from (ElasticArm's and
+        FrictionArm's are both 13 long); wherever a controller meets an environment (lc-eval's
+        rollouts, the residual wrappers, the Floquet estimate) this check runs.
+        """
+        plant = getattr(env, "unwrapped", None)
+        env_id = getattr(plant, "env_id", type(plant).__name__)
+        if env_id != self.env_id or plant.observation_space.shape != self.observation_space.shape:
+            raise ValueError(f"{self.name} was built for {self.env_id}, not for {env_id}")
 
     # --- Stable-Baselines3 policy interface -------------------------------------------------
 

@@ -35,7 +35,9 @@ def make_controller(name: str, env, **overrides: Any) -> AnalyticController:
     """Build controller ``name`` for ``env`` with its default gains, updated by ``overrides``."""
     if name not in CONTROLLERS:
         raise ValueError(f"unknown controller {name!r}; available: {', '.join(sorted(CONTROLLERS))}")
-    env_id = env.unwrapped.env_id
+    env_id = getattr(getattr(env, "unwrapped", None), "env_id", None)
+    if env_id is None:
+        raise TypeError(f"make_controller needs an lc_envs environment (gym.make('lc_envs/...')), got {env!r}")
     if (env_id, name) not in DEFAULT_GAINS:
         raise ValueError(f"controller {name!r} does not apply to {env_id}; "
                          f"available there: {', '.join(controller_names(env_id))}")

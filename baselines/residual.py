@@ -30,7 +30,10 @@ from baselines.registry import make_controller
 from lc_envs.registration import ELASTIC_ARM, FRICTION_ARM
 from lc_envs.validation import as_scalar
 
-__all__ = ["RESIDUAL_BASES", "ResidualAction", "TaskFeatures", "make_residual_env"]
+__all__ = ["MODES", "RESIDUAL_BASES", "ResidualAction", "TaskFeatures", "make_residual_env"]
+
+#: the residual's action spaces (module docstring)
+MODES = ("torque", "nullspace")
 
 #: default base controller and residual scale [N m] per plant and mode
 RESIDUAL_BASES = {
@@ -55,7 +58,7 @@ class ResidualAction(gym.Wrapper):
     def __init__(self, env: gym.Env, base: Any, scale: float, mode: str = "torque", action_repeat: int = 1,
                  base_kwargs: dict[str, Any] | None = None):
         super().__init__(env)
-        if mode not in ("torque", "nullspace"):
+        if not isinstance(mode, str) or mode not in MODES:
             raise ValueError(f"mode must be 'torque' or 'nullspace', got {mode!r}")
         if isinstance(action_repeat, bool) or not isinstance(action_repeat, (int, np.integer)) or action_repeat < 1:
             raise ValueError(f"action_repeat must be an integer >= 1, got {action_repeat!r}")
@@ -65,13 +68,18 @@ class ResidualAction(gym.Wrapper):
         if isinstance(base, AnalyticController):
             if base_kwargs:
                 raise ValueError("base_kwargs apply only when base is a controller name")
+            base.check_env(env)
             self.base = base
         elif base is None or base == "none":
             if base_kwargs:
                 raise ValueError("base_kwargs need a base controller")
             self.base = None
+        elif isinstance(base, str):
+            if base_kwargs is not None and not isinstance(base_kwargs, dict):
+                raise ValueError(f"base_kwargs must be a dict of controller options, got {base_kwargs!r}")
+            self.base = make_controller(base, env, **(base_kwargs or {}))
         else:
-            self.base = make_controller(str(base), env, **(base_kwargs or {}))
+            raise ValueError(f"base must be a controller name, a controller or 'none', got {base!r}")
         self._plant = env.unwrapped
         self._high = self._plant.torque_limit  # float64, as the plant clips
         self._low = -self._high
@@ -166,13 +174,15 @@ class TaskFeatures(gym.Wrapper):
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         obs, info = self.env.reset(seed=seed, options=options)
-        return self._features(obs, info), info
+        self._last = self._features(obs, info)
+        return self._last, info
 
     def step(self, action):
         obs, reward, terminated, truncated, info = self.env.step(action)
-        if "H_tilde" not in info:  # diverged: keep the shape, the episode is over anyway
-            return np.zeros(self.observation_space.shape), reward, terminated, truncated, info
-        return self._features(obs, info), reward, terminated, truncated, info
+        if info["diverged"]:  # the plant repeats its last valid observation: so do the features
+            return self._last.copy(), reward, terminated, truncated, info
+        self._last = self._features(obs, info)
+        return self._last, reward, terminated, truncated, info
 
 
 def _find_residual(env: gym.Env) -> ResidualAction | None:
@@ -197,6 +207,8 @@ def make_residual_env(plant_id: str, **kwargs: Any) -> gym.Env:
     defaults = RESIDUAL_BASES[plant_id]
     wrapper = {k: kwargs.pop(k) for k in list(kwargs) if k in _WRAPPER_KEYS}
     mode = wrapper.get("mode", "torque")
+    if not isinstance(mode, str) or mode not in MODES:
+        raise ValueError(f"mode must be 'torque' or 'nullspace', got {mode!r}")
     base = wrapper.get("base", defaults["base"])
     plant = gym.make(plant_id, disable_env_checker=True, **kwargs)  # the outer gym.make checks the wrapped env
     if "scale" in wrapper:

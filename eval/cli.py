@@ -24,6 +24,8 @@ import json
 import sys
 from pathlib import Path
 
+import gymnasium as gym
+
 from baselines import CONTROLLERS, controller_names
 from eval.scenarios import SCENARIOS, Case, Scenario, get_scenario
 from lc_envs.registration import PLANT_IDS, plant_id
@@ -46,10 +48,10 @@ def _parser() -> argparse.ArgumentParser:
                    help="an lc-train run directory (repeatable): evaluate its policy beside the controllers")
     p.add_argument("--env-kwargs", default="{}", help="JSON object of keywords for gym.make (with --env)")
     p.add_argument("--controller-kwargs", default="{}", help="JSON object of controller options (with --env)")
-    p.add_argument("--episodes", type=int, default=None, help="episodes per case (seeds S, S+1, ...)")
-    p.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
+    p.add_argument("--episodes", type=_positive, default=None, help="episodes per case (seeds S, S+1, ...)")
+    p.add_argument("--seed", type=_nonnegative, default=0, help="first seed, >= 0 (default: 0)")
     p.add_argument("--out", type=Path, default=None, help="output directory (default runs/<scenario>)")
-    p.add_argument("--workers", type=int, default=1, help="parallel episodes (local processes or Ray tasks)")
+    p.add_argument("--workers", type=_positive, default=1, help="parallel episodes (local processes or Ray tasks)")
     p.add_argument("--backend", choices=("process", "ray"), default="process", help="where parallel episodes run")
     p.add_argument("--ray-address", default=None, help="address of a running Ray cluster (--backend ray)")
     p.add_argument("--no-floquet", action="store_true", help="skip the Floquet multipliers (floquet_max = null)")
@@ -58,6 +60,22 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
+
+
+def _integer(low: int, what: str):
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be an integer {what}, got {text!r}") from None
+        if value < low:
+            raise argparse.ArgumentTypeError(f"must be an integer {what}, got {value}")
+        return value
+
+    return parse
+
+
+_positive, _nonnegative = _integer(1, ">= 1"), _integer(0, ">= 0")
 
 
 def _json_arg(parser: argparse.ArgumentParser, text: str, name: str) -> dict:
@@ -87,6 +105,8 @@ def _list() -> str:
 def _adhoc_scenario(args, parser) -> Scenario:
     if args.env and not args.controller:
         parser.error("--env needs at least one --controller")
+    if args.env:
+        plant_id(args.env)  # an lc_envs id, or ValueError naming the accepted ones
     env_kwargs = _json_arg(parser, args.env_kwargs, "--env-kwargs")
     env_kwargs.setdefault("initial_state", "random")
     ctrl_kwargs = _json_arg(parser, args.controller_kwargs, "--controller-kwargs")
@@ -94,7 +114,7 @@ def _adhoc_scenario(args, parser) -> Scenario:
     for directory in args.policy:
         from baselines.learned import read_config
 
-        config = read_config(directory)
+        config = read_config(directory)  # checks the directory: config.json with its keys, model.zip
         plant = plant_id(config["env_id"])
         if args.env and plant_id(args.env) != plant:
             parser.error(f"--policy {directory} was trained on {plant}, not on --env {args.env}")
@@ -119,8 +139,9 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--workers must be >= 1")
     try:
         # heavy imports after argument parsing, so that --help and --list stay fast
+        from eval.records import check_resume, run_identity
         from eval.report import finish_run, summarize_dir, write_run_info
-        from eval.runner import RunOptions, run_cases
+        from eval.runner import RunOptions, check_cases, run_cases
 
         if args.summarize is not None:
             print(summarize_dir(args.summarize, plots=not args.no_plots))
@@ -128,22 +149,30 @@ def main(argv: list[str] | None = None) -> int:
         adhoc = args.env or args.policy
         if adhoc and args.scenario:
             parser.error("--policy and --env make their own cases; they do not combine with --scenario")
+        if not adhoc and (args.env_kwargs != "{}" or args.controller_kwargs != "{}"):
+            parser.error("--env-kwargs and --controller-kwargs apply to --env and --policy runs; "
+                         "a scenario's cases fix their own keywords (lc-eval --list)")
         scenario = _adhoc_scenario(args, parser) if adhoc else get_scenario(args.scenario or "default")
+        if adhoc:
+            check_cases(scenario.cases)  # bad keywords fail here, before anything is written
         episodes = args.episodes if args.episodes is not None else scenario.episodes
-        if episodes < 1:
-            parser.error("--episodes must be >= 1")
         out_dir = args.out or Path("runs") / scenario.name
         seeds = list(range(args.seed, args.seed + episodes))
         options = RunOptions(workers=args.workers, backend=args.backend, ray_address=args.ray_address,
                              floquet=not args.no_floquet and scenario.floquet,
                              save_trajectories=args.save_trajectories,
                              show_progress=not args.quiet)
-        if not (args.resume and (out_dir / "run.json").exists()):
+        if args.resume and (out_dir / "run.json").exists():
+            check_resume(out_dir, run_identity(scenario, seeds))
+        else:
             write_run_info(out_dir, scenario, seeds, argv)
         results = run_cases(scenario.cases, seeds, out_dir, options, resume=args.resume)
         text = finish_run(scenario, results, out_dir, plots=not args.no_plots)
-    except (ValueError, TypeError) as err:
+    except (ValueError, TypeError, gym.error.Error) as err:
         print(f"lc-eval: error: {err}", file=sys.stderr)
+        return 2
+    except OSError as err:
+        print(f"lc-eval: error: cannot write the results: {err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("\nlc-eval: interrupted; finished episodes are in episodes.jsonl (complete them with --resume)",

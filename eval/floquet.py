@@ -231,6 +231,9 @@ def closed_loop_floquet(env, policy, settle_seconds: float, seed: int = 0,
     closed loop does not sustain an oscillation.
     """
     plant = env.unwrapped
+    check = getattr(policy, "check_env", None)
+    if check is not None:
+        check(env)
     orbit = plant.task.reference_orbit(plant.task.schedule(0.0))
     if orbit.period is None:
         return None

@@ -5,10 +5,17 @@ line, flushes it and fsyncs the file as soon as an episode ends, so a run that i
 keeps every finished episode; :func:`read_episodes` reads it back and drops a last line cut
 by the kill. The runner, the summaries and the reports all read and write records through
 this module.
+
+A run's identity (:func:`run_identity`: the scenario, its cases with their environment and
+controller keywords, the seeds, and a hash of every trained policy's files) is stored in
+``run.json``; :func:`check_resume` refuses to add episodes to a directory whose identity or
+records differ, and names the difference.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
 import json
 import os
 import platform
@@ -18,7 +25,10 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["EpisodeLog", "jsonable", "read_episodes", "versions"]
+__all__ = ["EpisodeLog", "check_resume", "jsonable", "read_episodes", "run_identity", "versions"]
+
+#: the files of a trained policy whose contents belong to a run's identity
+POLICY_FILES = ("config.json", "model.zip", "vecnormalize.pkl")
 
 _PACKAGES = ("lc-envs", "numpy", "scipy", "mujoco", "pin", "gymnasium", "stable-baselines3", "torch", "matplotlib")
 
@@ -100,3 +110,60 @@ def versions() -> dict[str, str]:
         except metadata.PackageNotFoundError:
             out[name] = "not installed"
     return out
+
+
+def _policy_hash(directory: str) -> str:
+    digest = hashlib.sha256()
+    for name in POLICY_FILES:
+        path = Path(directory) / name
+        if path.exists():
+            digest.update(name.encode())
+            digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+def run_identity(scenario, seeds: list[int]) -> dict[str, Any]:
+    """What makes two runs the same run: scenario, cases (keywords included), seeds, policies."""
+    cases = [jsonable(dataclasses.asdict(c)) for c in scenario.cases]
+    policies = {c.policy_dir: _policy_hash(c.policy_dir) for c in scenario.cases if c.policy_dir is not None}
+    return {"scenario": scenario.name, "cases": cases, "seeds": list(seeds), "policies": policies}
+
+
+def _difference(old: dict[str, Any], new: dict[str, Any]) -> str | None:
+    if old["scenario"] != new["scenario"]:
+        return f"scenario {old['scenario']!r} there, {new['scenario']!r} now"
+    if old["seeds"] != new["seeds"]:
+        return f"seeds {old['seeds']} there, {new['seeds']} now"
+    before = {c["name"]: c for c in old["cases"]}
+    after = {c["name"]: c for c in new["cases"]}
+    if before.keys() != after.keys():
+        return f"cases {sorted(before)} there, {sorted(after)} now"
+    for name, case in after.items():
+        for key, value in case.items():
+            if before[name].get(key) != value:
+                return f"case {name!r}: {key} {before[name].get(key)!r} there, {value!r} now"
+    for directory, digest in new["policies"].items():
+        if old.get("policies", {}).get(directory) != digest:
+            return f"the files of policy {directory} changed since the run started"
+    return None
+
+
+def check_resume(out_dir: Path, identity: dict[str, Any]) -> None:
+    """Raise ValueError naming the difference if ``out_dir`` holds another run than ``identity``.
+
+    Checks ``run.json``'s identity and every record of ``episodes.jsonl`` (a case and seed of
+    the run, with its keywords).
+    """
+    info = json.loads((out_dir / "run.json").read_text())
+    if "identity" not in info:
+        raise ValueError(f"--resume: {out_dir / 'run.json'} records no run identity; start another --out")
+    difference = _difference(info["identity"], identity)
+    if difference is not None:
+        raise ValueError(f"--resume: {out_dir} holds another run ({difference}); choose another --out")
+    cases = {c["name"]: c for c in identity["cases"]}
+    for rec in read_episodes(out_dir / "episodes.jsonl"):
+        case = cases.get(rec.get("case"))
+        if case is None or rec.get("seed") not in identity["seeds"] \
+                or rec.get("env_kwargs") != case["env_kwargs"] or rec.get("controller_kwargs") != case["controller_kwargs"]:
+            raise ValueError(f"--resume: {out_dir / 'episodes.jsonl'} holds an episode of another run "
+                             f"(case {rec.get('case')!r}, seed {rec.get('seed')!r}); choose another --out")

@@ -33,7 +33,7 @@ from eval.plots import (
     plot_sweep,
     slug,
 )
-from eval.records import jsonable, read_episodes, versions
+from eval.records import jsonable, read_episodes, run_identity, versions
 from eval.runner import EpisodeResult
 from eval.scenarios import Case, Scenario, get_scenario
 from eval.summary import evaluate_expectations, phase_table, summarize, summary_table
@@ -48,6 +48,7 @@ def write_run_info(out_dir: Path, scenario: Scenario, seeds: list[int], argv: li
     info = {
         "scenario": scenario.name, "description": scenario.description,
         "cases": [dataclasses.asdict(c) for c in scenario.cases], "seeds": seeds,
+        "identity": run_identity(scenario, seeds),
         "command": shlex.join(["lc-eval", *(sys.argv[1:] if argv is None else argv)]),
         "started": datetime.now(timezone.utc).isoformat(timespec="seconds"), "host": platform.node(),
         "versions": versions(),

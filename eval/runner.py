@@ -18,6 +18,9 @@ backend or the number of workers (only the order of the lines may differ).
 from __future__ import annotations
 
 import json
+import os
+import threading
+import time
 from collections import OrderedDict
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -36,7 +39,7 @@ from eval.records import EpisodeLog, jsonable, read_episodes
 from eval.scenarios import Case
 from eval.trajectory import Trajectory, rollout
 
-__all__ = ["EpisodeResult", "RunOptions", "case_env", "episode_steps", "make_policy", "run_cases"]
+__all__ = ["EpisodeResult", "RunOptions", "case_env", "check_cases", "episode_steps", "make_policy", "run_cases"]
 
 #: settle time before the return-map measurement [s] (capped by the episode length)
 FLOQUET_SETTLE_SECONDS = 20.0
@@ -92,6 +95,16 @@ def case_env(env_id: str, env_kwargs: dict[str, Any]) -> gym.Env:
     while len(_envs) > _ENV_CACHE_SIZE:
         _envs.popitem(last=False)[1].close()
     return env
+
+
+def check_cases(cases: Sequence[Case]) -> None:
+    """Build every case's environment and policy once: bad keywords, controllers or policy
+    directories raise here (ValueError, TypeError) instead of in a worker mid-run."""
+    for case in cases:
+        policy = make_policy(case, case_env(case.env_id, case.env_kwargs))
+        check = getattr(policy, "check_env", None)
+        if check is not None:
+            check(case_env(case.env_id, case.env_kwargs))
 
 
 def run_episode(case: Case, seed: int, floquet: dict[str, Any] | None, progress: Callable[[int], None] | None = None
@@ -159,6 +172,18 @@ def _save_trajectory(directory: Path, case: str, seed: int, traj: Trajectory) ->
     return path
 
 
+def _exit_with_parent(parent: int) -> None:
+    """In a worker: exit as soon as the process that started it is gone (a killed lc-eval
+    must not leave its workers running)."""
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True, name="exit-with-parent").start()
+
+
 class _Backend:
     """Submit callables and get their results as they complete."""
 
@@ -177,7 +202,8 @@ class _Backend:
             self._ray = ray
             self._remote = ray.remote(lambda fn, *args: fn(*args))
         elif options.backend == "process" and options.workers > 1:
-            self._pool = ProcessPoolExecutor(max_workers=options.workers, mp_context=get_context("spawn"))
+            self._pool = ProcessPoolExecutor(max_workers=options.workers, mp_context=get_context("spawn"),
+                                             initializer=_exit_with_parent, initargs=(os.getpid(),))
         elif options.backend not in ("process", "serial"):
             raise ValueError(f"backend must be 'serial', 'process' or 'ray', got {options.backend!r}")
 

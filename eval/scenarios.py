@@ -306,10 +306,13 @@ SWEEPS = (
 ENVELOPE_H_D = {_F: (0.025, 0.05, 0.1, 0.15, 0.2, 0.3, 0.5, 0.8), _E: (0.1, 0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0)}
 #: plant friction f_v = f_c on every joint [N m s/rad, N m] (default 0.25)
 ENVELOPE_FRICTION = (0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.4, 0.5)
-#: controller-model mass scales (the plant is nominal)
-ENVELOPE_MASS = (0.7, 0.8, 0.9, 0.95, 1.05, 1.1, 1.2, 1.3)
-#: episodes long enough for the decision: the adaptive law needs ~10 s from a random start
-ENVELOPE_SECONDS = {_F: 15.0, _E: 8.0}
+#: controller-model mass scales (the plant is nominal): dense near 1, since the constraint
+#: offset of a wrong gravity model grows like |1 − s| and exceeds 1e-3 already at |1 − s| ≈ 0.5 %
+ENVELOPE_MASS = (0.8, 0.9, 0.97, 0.99, 1.0, 1.01, 1.03, 1.1, 1.2)
+#: episodes long enough for the decision, no longer: in 15 s FrictionArm episodes every start
+#: that reached the cycle had converged by 6.9 s (final window of a 10 s episode: 8 ... 10 s);
+#: ElasticArm starts converge by 6.3 s at H_d = 0.1 J, earlier above (window 6.4 ... 8 s)
+ENVELOPE_SECONDS = {_F: 10.0, _E: 8.0}
 _MAP_RECORD_HZ = 200.0
 
 
@@ -331,14 +334,14 @@ def _envelope(name: str, description: str, env_id: str, groups, y_values, y_appl
 ENVELOPE_FRICTION_MAP = _envelope(
     "envelope-friction",
     "Where Paper F's designs sustain the cycle: FrictionArm, H_d (0.025 ... 0.8 J) x plant friction f_v = f_c "
-    "(0.05 ... 0.5), rigid-lc, friction-lc and friction-lc with projection, 3 seeded random starts per point, 15 s",
+    "(0.05 ... 0.5), rigid-lc, friction-lc and friction-lc with projection, 3 seeded random starts per point, 10 s",
     _F, (("rigid-lc", "rigid-lc", {}), ("friction-lc", "friction-lc", {}),
          ("friction-lc+projection", "friction-lc", {"projection": True})),
     ENVELOPE_FRICTION, lambda f: ({"viscous_friction": f, "coulomb_friction": f}, {}), "friction f_v = f_c")
 ENVELOPE_ELASTIC_MAP = _envelope(
     "envelope-elastic",
     "Where Paper E's designs sustain the cycle: ElasticArm, H_d (0.1 ... 4 J) x controller-model mass scale "
-    "(0.7 ... 1.3, plant nominal), elastic-lc and the cascade with and without feedforward, 3 seeded random starts "
+    "(0.8 ... 1.2, plant nominal), elastic-lc and the cascade with and without feedforward, 3 seeded random starts "
     "per point, 8 s",
     _E, (("elastic-lc", "elastic-lc", {}), ("cascaded-none", "cascaded", {"feedforward": "none"}),
          ("cascaded-full", "cascaded", {"feedforward": "full"})),

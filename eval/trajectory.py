@@ -64,6 +64,9 @@ def rollout(env, policy, seed: int | None, record_hz: float = 1000.0, progress=N
         reset_options: passed to ``env.reset``.
     """
     plant = env.unwrapped
+    check = getattr(policy, "check_env", None)
+    if check is not None:
+        check(env)
     every = max(1, int(round(1.0 / (record_hz * plant.control_dt))))
     start = time.perf_counter()
     obs, info = env.reset(seed=seed, options=reset_options)
@@ -88,7 +91,7 @@ def rollout(env, policy, seed: int | None, record_hz: float = 1000.0, progress=N
         obs, reward, terminated, truncated, info = env.step(action)
         steps += 1
         total_reward += float(reward)
-        if "H" not in info:  # diverged: the step carries no task terms
+        if info["diverged"]:  # the step carries no task terms (NaN)
             reason = info.get("truncation_reason")
             break
         u = plant.data.ctrl.copy()  # the applied (clipped) torques

@@ -7,11 +7,17 @@ configuration, ``info`` with the reward terms), with these differences:
 - the episode length is a keyword (``episode_seconds``), so the environment truncates by
   itself (``info["truncation_reason"] == "time_limit"``) rather than through ``TimeLimit``;
 - a numerically diverging simulation ends the episode with ``truncated=True`` and a reason
-  (``info["truncation_reason"]``), and stepping again before ``reset`` raises;
+  (``info["truncation_reason"]``), and stepping again before ``reset`` raises; every step's
+  ``info`` has the same keys, with ``info["diverged"]`` a bool and NaN for the values a
+  diverged state does not have;
 - actions are motor torques [N m]; they are validated (shape, NaN, inf raise ValueError),
   clipped to the documented limits and applied in float64;
-- ``reset(options=...)`` accepts an ``"initial_state"`` name or explicit plant state parts
-  under the observation's slice names (e.g. ``{"q": ..., "qdot": ...}``).
+- keywords are checked by :class:`EnvConfig`: numbers given as strings or bools, time steps
+  below ``MIN_TIMESTEP`` and episodes shorter than one control step raise ``ValueError``; a
+  push scheduled after the episode's end warns once;
+- ``reset(options=...)`` takes a dict with an ``"initial_state"`` name or explicit plant state
+  parts under the observation's slice names (e.g. ``{"q": ..., "qdot": ...}``); joint speeds
+  above ``max_joint_velocity`` are rejected, since such a state would end the episode at once.
 """
 
 from __future__ import annotations
@@ -19,6 +25,7 @@ from __future__ import annotations
 import collections
 import dataclasses
 import math
+import warnings
 from abc import abstractmethod
 from importlib import resources
 from typing import Any, ClassVar
@@ -34,9 +41,13 @@ from lc_envs.mujoco_compat import divergence_warning
 from lc_envs.pushes import PushSchedule
 from lc_envs.schedule import EnergySchedule
 from lc_envs.tasks import LimitCycleTask
-from lc_envs.validation import as_scalar, as_vector, check_keys
+from lc_envs.validation import as_integer, as_scalar, as_vector, check_keys
 
-__all__ = ["EnvConfig", "LimitCycleEnv"]
+__all__ = ["INITIAL_STATES", "MIN_TIMESTEP", "EnvConfig", "LimitCycleEnv"]
+
+INITIAL_STATES = ("paper", "equilibrium", "random")
+#: the smallest control or physics time step accepted [s]
+MIN_TIMESTEP = 1e-6
 
 
 @dataclasses.dataclass
@@ -90,21 +101,19 @@ class EnvConfig:
     def validate(self) -> None:
         """Check every field; raise ValueError naming the field and its accepted range."""
         self.schedule = EnergySchedule(self.H_d)
-        self.control_dt = as_scalar(self.control_dt, "control_dt", low=0.0, low_inclusive=False)
+        # below a microsecond an episode is millions of steps per simulated second: a unit mistake
+        self.control_dt = as_scalar(self.control_dt, "control_dt", low=MIN_TIMESTEP)
         if self.physics_dt is not None:
-            self.physics_dt = as_scalar(self.physics_dt, "physics_dt", low=0.0, low_inclusive=False)
-        self.episode_seconds = as_scalar(self.episode_seconds, "episode_seconds", low=0.0, low_inclusive=False)
-        if self.initial_state not in ("paper", "equilibrium", "random"):
+            self.physics_dt = as_scalar(self.physics_dt, "physics_dt", low=MIN_TIMESTEP)
+        self.episode_seconds = as_scalar(self.episode_seconds, "episode_seconds", low=self.control_dt)
+        if not isinstance(self.initial_state, str) or self.initial_state not in INITIAL_STATES:
             raise ValueError(f"initial_state must be 'paper', 'equilibrium' or 'random', got {self.initial_state!r}")
         self.reset_noise_scale = as_scalar(self.reset_noise_scale, "reset_noise_scale", low=0.0)
         for name in ("energy_weight", "constraint_weight", "effort_weight"):
             setattr(self, name, as_scalar(getattr(self, name), name, low=0.0))
         self.max_joint_velocity = as_scalar(self.max_joint_velocity, "max_joint_velocity", low=0.0, low_inclusive=False)
         self.obs_noise = as_scalar(self.obs_noise, "obs_noise", low=0.0)
-        if isinstance(self.action_delay, bool) or not isinstance(self.action_delay, (int, float, np.integer)) \
-                or not float(self.action_delay).is_integer() or self.action_delay < 0:
-            raise ValueError(f"action_delay must be an integer >= 0 (control periods), got {self.action_delay!r}")
-        self.action_delay = int(self.action_delay)
+        self.action_delay = as_integer(self.action_delay, "action_delay (control periods)", low=0)
 
 
 class LimitCycleEnv(MujocoEnv):
@@ -148,6 +157,10 @@ class LimitCycleEnv(MujocoEnv):
         self.dynamics = RigidBodyModel(self.xml_path, self.model)
         self.task: LimitCycleTask = self._build_task()
         self.pushes = PushSchedule(self.config.pushes, self.model, self.link_dofs)
+        for push in self.pushes.pushes:
+            if push.time >= self.config.episode_seconds:
+                warnings.warn(f"pushes: the push at t = {push.time:g} s comes at or after episode_seconds = "
+                              f"{self.config.episode_seconds:g} s and is never applied", stacklevel=2)
 
         self._obs_index = self._observation_index()
         n_obs = len(self._obs_index)
@@ -241,12 +254,14 @@ class LimitCycleEnv(MujocoEnv):
     # --- Gymnasium API ----------------------------------------------------------------------
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        if options is not None and not isinstance(options, dict):
+            raise TypeError(f"reset options must be a dict (or None), got {type(options).__name__}")
         options = dict(options or {})
         state_keys = [k for k in self.obs_slices if k != "H_d"]
         check_keys(options, ["initial_state", "pending_actions", *state_keys], f"reset option(s) for {self.env_id}")
         pending = options.pop("pending_actions", None)
         name = options.pop("initial_state", self.config.initial_state)
-        if name not in ("paper", "equilibrium", "random"):
+        if not isinstance(name, str) or name not in INITIAL_STATES:
             raise ValueError(f"options['initial_state'] must be 'paper', 'equilibrium' or 'random', got {name!r}")
         super(MujocoEnv, self).reset(seed=seed)
         mujoco.mj_resetData(self.model, self.data)
@@ -278,10 +293,13 @@ class LimitCycleEnv(MujocoEnv):
         self._pending = collections.deque(actions)
 
     def _override_state(self, qpos: np.ndarray, qvel: np.ndarray, parts: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+        vmax = self.config.max_joint_velocity
         for key, value in parts.items():
             adr, is_vel = self._state_address(key)
             target = qvel if is_vel else qpos
-            target[adr] = as_vector(value, len(adr), f"options[{key!r}]")
+            # a speed the first step would call divergence is not a state to start from
+            target[adr] = as_vector(value, len(adr), f"options[{key!r}]", low=-vmax if is_vel else None,
+                                    high=vmax if is_vel else None)
         return qpos, qvel
 
     @abstractmethod
@@ -308,7 +326,7 @@ class LimitCycleEnv(MujocoEnv):
         reason = self._divergence(t_expected)
         if reason is not None:
             self._needs_reset = True
-            return self._last_obs.copy(), 0.0, False, True, {"truncation_reason": reason, "time": self.time}
+            return self._last_obs.copy(), 0.0, False, True, self._diverged_info(reason)
         t = d.time
         h_d = self.task.schedule(t)
         obs = self._get_obs(h_d)
@@ -351,7 +369,15 @@ class LimitCycleEnv(MujocoEnv):
             "reward_energy": -cfg.energy_weight * h_tilde * h_tilde,
             "reward_constraint": -cfg.constraint_weight * float(x.dot(x)),
             "reward_effort": -cfg.effort_weight * float(u.dot(u)),
+            "diverged": False,
         }
+
+    def _diverged_info(self, reason: str) -> dict[str, Any]:
+        """The keys of every step's ``info``, NaN where the diverged state gives no value."""
+        nan, m = float("nan"), self.task.constraint.dim
+        return {"time": self.time, "H": nan, "H_d": self.task.schedule(self.time), "H_tilde": nan,
+                "x": np.full(m, nan), "xdot": np.full(m, nan), "v": nan, "motor_power": nan, "reward_energy": nan,
+                "reward_constraint": nan, "reward_effort": nan, "diverged": True, "truncation_reason": reason}
 
     def _divergence(self, t_expected: float) -> str | None:
         d = self.data

@@ -9,7 +9,9 @@ H̃ = 0 and exact friction compensation; Paper E (17b) with η = η_d):
 The reference is that motion, integrated with the task's model (no friction, no
 controller) from the potential's constrained minimum q̄ with ½ Λn v² = H_d, for one period
 T (the first upward return to the section s = Z(q̄)·(q − q̄) = 0), and sampled densely.
-:meth:`lc_envs.tasks.LimitCycleTask.reference_orbit` computes it once per task and H_d.
+:meth:`lc_envs.tasks.LimitCycleTask.reference_orbit` computes it once per task content and
+H_d in a process (:func:`shared_orbit`): environments that differ in what the orbit does not
+depend on (friction, say, across an envelope map) share it.
 
 Distance. States are compared in link coordinates (q, q̇) with the weighted metric
 
@@ -24,13 +26,15 @@ the submanifold at q̄.
 
 from __future__ import annotations
 
+from collections import OrderedDict
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.integrate
 from scipy.spatial import cKDTree
 
-__all__ = ["ReferenceOrbit", "integrate_reference_orbit", "SAMPLES"]
+__all__ = ["SAMPLES", "ReferenceOrbit", "integrate_reference_orbit", "shared_orbit"]
 
 #: samples of one period of the reference orbit
 SAMPLES = 2000
@@ -77,6 +81,22 @@ class ReferenceOrbit:
             t = np.clip(np.einsum("ij,ij->i", pts - a, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300), 0, 1)
             best = np.minimum(best, np.linalg.norm(pts - (a + t[:, None] * ab), axis=1))
         return best
+
+
+_SHARED: OrderedDict[tuple[str, float], ReferenceOrbit] = OrderedDict()
+_SHARED_SIZE = 64
+
+
+def shared_orbit(fingerprint: str, H_d: float, integrate: Callable[[], ReferenceOrbit]) -> ReferenceOrbit:
+    """The orbit of a task with this fingerprint at H_d, integrated the first time it is asked for."""
+    key = (fingerprint, H_d)
+    if key in _SHARED:
+        _SHARED.move_to_end(key)
+    else:
+        _SHARED[key] = integrate()
+        while len(_SHARED) > _SHARED_SIZE:
+            _SHARED.popitem(last=False)
+    return _SHARED[key]
 
 
 def integrate_reference_orbit(task, H_d: float) -> ReferenceOrbit:

@@ -7,6 +7,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from lc_envs.validation import numeric_array
+
 __all__ = ["EnergySchedule"]
 
 
@@ -20,16 +22,19 @@ class EnergySchedule:
     """
 
     def __init__(self, spec: float | Sequence[Sequence[float]]):
-        if np.ndim(spec) == 0:
-            try:
-                steps = [(0.0, float(spec))]
-            except (TypeError, ValueError):
-                raise ValueError(f"H_d must be a number or a list of (time, H_d) pairs, got {spec!r}") from None
+        what = "a number or a list of (time, H_d) pairs"
+        try:
+            arr = numeric_array(spec, "H_d", what)
+        except ValueError:
+            raise ValueError(f"H_d must be {what}, got {spec!r}") from None
+        if arr.ndim == 0:
+            steps = [(0.0, float(arr))]
+        elif arr.ndim == 2 and arr.shape[1] == 2:
+            steps = [(float(t), float(h)) for t, h in arr]
+        elif arr.size == 0:
+            steps = []
         else:
-            try:
-                steps = [(float(t), float(h)) for t, h in spec]
-            except (TypeError, ValueError):
-                raise ValueError(f"H_d must be a number or a list of (time, H_d) pairs, got {spec!r}") from None
+            raise ValueError(f"H_d must be {what}, got {spec!r}")
         if not steps:
             raise ValueError("H_d schedule must have at least one (time, H_d) step")
         times = [t for t, _ in steps]

@@ -20,13 +20,16 @@ all call it.
 
 from __future__ import annotations
 
+import functools
+import hashlib
+
 import numpy as np
 
 from lc_envs.constrained_minimum import ConstrainedMinimizer
 from lc_envs.constraints import Constraint
 from lc_envs.dynamics import RigidBodyModel
 from lc_envs.nullspace import NullspaceTerms
-from lc_envs.orbit import ReferenceOrbit, integrate_reference_orbit
+from lc_envs.orbit import ReferenceOrbit, integrate_reference_orbit, shared_orbit
 from lc_envs.schedule import EnergySchedule
 
 __all__ = ["LimitCycleTask", "energy", "kinetic_energy"]
@@ -99,8 +102,26 @@ class LimitCycleTask:
         return energy(kinetic, self.potential.value(q), self.U_min), x, xdot, v
 
     def reference_orbit(self, H_d: float) -> ReferenceOrbit:
-        """The desired orbit L_d at energy H_d [J] (:mod:`lc_envs.orbit`), computed once per task."""
+        """The desired orbit L_d at energy H_d [J] (:mod:`lc_envs.orbit`), integrated once per
+        task content (:attr:`fingerprint`) and H_d in a process."""
         key = float(H_d)
         if key not in self._orbits:
-            self._orbits[key] = integrate_reference_orbit(self, key)
+            self._orbits[key] = shared_orbit(self.fingerprint, key, lambda: integrate_reference_orbit(self, key))
         return self._orbits[key]
+
+    @functools.cached_property
+    def fingerprint(self) -> str:
+        """A digest of what the task computes, not of how it was configured: M, C, x, J, U and
+        ∇U at q̄ and at fixed probe states around it. Tasks with the same fingerprint have the
+        same reference orbits (what is not part of a task, e.g. the plant's friction, the
+        controllers or the rewards, does not enter), and a parameter cannot be left out of it."""
+        digest = hashlib.sha256(type(self.constraint).__name__.encode() + type(self.potential).__name__.encode())
+        n = len(self.q_bar)
+        for k in range(4):
+            q = self.q_bar + 0.1 * k * np.sin(np.arange(1.0, n + 1.0) * (k + 1))
+            qdot = np.cos(np.arange(1.0, n + 1.0) * (k + 2))
+            x, jac = self.constraint.value_jacobian(self.model, q)
+            for values in (q, self.model.mass_matrix(q), self.model.coriolis_matrix(q, qdot), x, jac,
+                           (self.potential.value(q),), self.potential.gradient(q)):
+                digest.update(np.ascontiguousarray(values, dtype=float).tobytes())
+        return digest.hexdigest()

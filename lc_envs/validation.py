@@ -1,7 +1,8 @@
 """Argument checks shared by the environments, tasks and controllers.
 
 Every error names the argument and the accepted range, so that a wrong keyword in
-``gym.make(..., **kwargs)`` or a wrong gain reads as what it is.
+``gym.make(..., **kwargs)`` or a wrong gain reads as what it is. Numbers must be numbers:
+strings such as ``"0.2"`` and booleans (``True`` would read as 1) are rejected, not converted.
 """
 
 from __future__ import annotations
@@ -11,27 +12,45 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["as_vector", "as_scalar", "as_matrix_spd", "check_keys"]
+__all__ = ["as_integer", "as_matrix_spd", "as_scalar", "as_vector", "check_keys", "numeric_array"]
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
+
+
+def numeric_array(value: Any, name: str, what: str) -> np.ndarray:
+    """``value`` as a float array, rejecting strings, booleans and anything not numeric."""
+    try:  # strings and booleans would convert; they are not numbers here
+        arr = np.asarray(None if isinstance(value, (str, bytes, bool)) else value)
+    except ValueError:  # ragged sequences
+        arr = np.asarray(None)
+    if arr.dtype.kind not in "iuf":
+        raise ValueError(f"{name} must be {what}, got {value!r}")
+    return arr.astype(float)
 
 
 def as_scalar(value: Any, name: str, *, low: float | None = None, high: float | None = None,
               low_inclusive: bool = True) -> float:
     """A finite float inside [low, high] (or (low, high] with ``low_inclusive=False``)."""
-    try:
-        out = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
+    if not _is_number(value):
+        raise ValueError(f"{name} must be a number, got {value!r}")
+    out = float(value)
     _check_range(np.array([out]), name, low, high, low_inclusive)
     return out
+
+
+def as_integer(value: Any, name: str, *, low: int) -> int:
+    """An integer ≥ low (a float with an integer value is accepted, a boolean is not)."""
+    if not _is_number(value) or not float(value).is_integer() or value < low:
+        raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+    return int(value)
 
 
 def as_vector(value: Any, n: int, name: str, *, low: float | None = None, high: float | None = None,
               low_inclusive: bool = True) -> np.ndarray:
     """A finite float array of shape (n,), from a scalar (broadcast) or a length-n sequence."""
-    try:
-        arr = np.array(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number or a sequence of {n} numbers, got {value!r}") from None
+    arr = numeric_array(value, name, f"a number or a sequence of {n} numbers")
     if arr.ndim == 0:
         arr = np.full(n, float(arr))
     if arr.shape != (n,):
@@ -42,7 +61,7 @@ def as_vector(value: Any, n: int, name: str, *, low: float | None = None, high: 
 
 def as_matrix_spd(value: Any, n: int, name: str) -> np.ndarray:
     """A symmetric positive definite n x n matrix, from a scalar, a diagonal or a full matrix."""
-    arr = np.array(value, dtype=float)
+    arr = numeric_array(value, name, f"a positive number, {n} positive numbers or an {n}x{n} matrix")
     if arr.ndim <= 1:
         return np.diag(as_vector(arr, n, name, low=0.0, low_inclusive=False))
     if arr.shape != (n, n) or not np.all(np.isfinite(arr)):

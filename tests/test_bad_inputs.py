@@ -1,0 +1,443 @@
+"""Bad input gets a clear error naming the argument: environments, controllers, wrappers and
+the two command-line tools (exit status 2, one line, no traceback)."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from baselines import make_controller
+from baselines.residual import ResidualAction, TaskFeatures
+from eval import cli as lc_eval
+from eval.trajectory import rollout
+from train import cli as lc_train
+
+E, F = "lc_envs/ElasticArm-v0", "lc_envs/FrictionArm-v0"
+
+# --- gym.make ---------------------------------------------------------------------------------
+
+MAKE = [
+    (F, {"not_a_kwarg": 1}, TypeError, "not_a_kwarg"),
+    (F, {"H_d": "0.2"}, ValueError, "H_d"),
+    (F, {"H_d": True}, ValueError, "H_d"),
+    (F, {"H_d": -1.0}, ValueError, "H_d"),
+    (F, {"H_d": [[1.0, 0.2]]}, ValueError, "start at time 0"),
+    (F, {"H_d": [[0.0, 1.0], [0.0, 2.0]]}, ValueError, "increasing"),
+    (F, {"H_d": float("nan")}, ValueError, "H_d"),
+    (F, {"H_d": [[0.0, 1.0], [2.0]]}, ValueError, "H_d"),
+    (F, {"control_dt": "0.002"}, ValueError, "control_dt"),
+    (F, {"control_dt": 0.0}, ValueError, "control_dt"),
+    (F, {"control_dt": 1e-9, "physics_dt": 1e-9}, ValueError, "control_dt"),
+    (F, {"physics_dt": -1.0}, ValueError, "physics_dt"),
+    (F, {"control_dt": 0.0012}, ValueError, "whole multiple"),
+    (F, {"episode_seconds": 1e-4}, ValueError, "episode_seconds"),
+    (F, {"episode_seconds": 0}, ValueError, "episode_seconds"),
+    (F, {"initial_state": "moon"}, ValueError, "initial_state"),
+    (F, {"initial_state": ["paper"]}, ValueError, "initial_state"),
+    (F, {"reset_noise_scale": -0.1}, ValueError, "reset_noise_scale"),
+    (F, {"torque_limit": [1.0, 2.0]}, ValueError, "torque_limit"),
+    (F, {"torque_limit": 0.0}, ValueError, "torque_limit"),
+    (F, {"max_joint_velocity": 0.0}, ValueError, "max_joint_velocity"),
+    (F, {"obs_noise": -1.0}, ValueError, "obs_noise"),
+    (F, {"action_delay": 1.5}, ValueError, "action_delay"),
+    (F, {"action_delay": True}, ValueError, "action_delay"),
+    (F, {"action_delay": -1}, ValueError, "action_delay"),
+    (F, {"energy_weight": -1.0}, ValueError, "energy_weight"),
+    (F, {"pushes": [{"time": 1.0}]}, ValueError, "joint_impulse"),
+    (F, {"pushes": [{"time": 1.0, "site": "nowhere", "impulse": [0, 0, 1]}]}, ValueError, "unknown site"),
+    (F, {"pushes": ["push"]}, ValueError, "pushes"),
+    (F, {"pushes": [{"time": -1.0, "joint_impulse": [0.1] * 6}]}, ValueError, "time"),
+    (E, {"stiffness": [200, -1, 200]}, ValueError, "stiffness"),
+    (E, {"q_star": [0.0, 0.0, 0.0]}, ValueError, "q_star"),
+    (E, {"stiffness": 5.0}, ValueError, "not a minimum"),
+    (E, {"q_star": [1.0, -2.0, 1.0], "eta_d": [1.0, -2.0, 1.0]}, ValueError, "not both"),
+    (E, {"constraint_height": 2.0}, ValueError, "constraint_height"),
+    (F, {"coulomb_friction": -0.1}, ValueError, "coulomb_friction"),
+    (F, {"q_d": [0.0] * 5}, ValueError, "q_d"),
+    (F, {"mass_scale": 0.0}, ValueError, "mass_scale"),
+    (F, {"k_n": 0.0}, ValueError, "k_n"),
+]
+
+
+@pytest.mark.parametrize(("env_id", "kwargs", "error", "match"), MAKE, ids=[f"{i}" for i in range(len(MAKE))])
+def test_gym_make(env_id, kwargs, error, match):
+    with pytest.raises(error, match=match):
+        gym.make(env_id, **kwargs)
+
+
+def test_a_push_after_the_episode_warns():
+    with pytest.warns(UserWarning, match="never applied"):
+        gym.make(F, episode_seconds=2.0, pushes=[{"time": 5.0, "joint_impulse": [0.1] * 6}])
+
+
+# --- step and reset ---------------------------------------------------------------------------
+
+@pytest.mark.parametrize(("action", "match"), [(np.full(6, np.nan), "NaN or inf"), (np.r_[np.inf, np.zeros(5)],
+                                                                                      "NaN or inf"),
+                                               (np.zeros(7), "shape"), (["a"] * 6, "motor torques")])
+def test_step(action, match):
+    env = gym.make(F).unwrapped
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=match):
+        env.step(action)
+
+
+def test_step_outside_an_episode():
+    env = gym.make(F, episode_seconds=0.002).unwrapped
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step(np.zeros(6))
+    env.reset(seed=0)
+    env.step(np.zeros(6))
+    env.step(np.zeros(6))
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step(np.zeros(6))
+
+
+@pytest.mark.parametrize(("options", "error", "match"), [
+    ([1, 2], TypeError, "options"),
+    ({"warp": 1}, TypeError, "reset option"),
+    ({"initial_state": "moon"}, ValueError, "initial_state"),
+    ({"q": [1.0, 2.0]}, ValueError, "options\\['q'\\]"),
+    ({"qdot": [1e14] * 6}, ValueError, "options\\['qdot'\\]"),
+    ({"pending_actions": [np.zeros(6)]}, ValueError, "pending_actions"),
+])
+def test_reset(options, error, match):
+    env = gym.make(F).unwrapped
+    with pytest.raises(error, match=match):
+        env.reset(seed=0, options=options)
+
+
+def test_a_diverged_step_has_every_info_key():
+    env = gym.make(E, physics_dt=0.05, control_dt=0.05, max_joint_velocity=50.0)
+    _, info0 = env.reset(seed=0)
+    for _ in range(200):
+        _, _, _, truncated, info = env.step(env.action_space.high)
+        if truncated:
+            break
+    assert info["diverged"] and info["truncation_reason"].startswith("diverged")
+    assert set(info0) <= set(info) and np.isnan(info["H"]) and np.isnan(info["x"]).all()
+
+
+# --- controllers ------------------------------------------------------------------------------
+
+@pytest.mark.parametrize(("name", "env_id", "options", "error", "match"), [
+    ("pid", F, {}, ValueError, "unknown controller"),
+    ("elastic-lc", F, {}, ValueError, "does not apply"),
+    ("rigid-lc", F, {"K_q": 1.0}, TypeError, "'K_q'"),
+    ("rigid-lc", F, {"K_H": -1.0}, ValueError, "K_H"),
+    ("rigid-lc", F, {"K_H": "5"}, ValueError, "K_H"),
+    ("friction-lc", F, {"kappa": 0.0}, ValueError, "kappa"),
+    ("friction-lc", F, {"D_s": [1.0, 2.0]}, ValueError, "D_s"),
+    ("rigid-lc", F, {"K_x": -np.eye(5)}, ValueError, "K_x"),
+    ("friction-lc", F, {"projection": "yes"}, ValueError, "projection"),
+    ("friction-lc", F, {"model_mass_scale": [1.0, 1.0]}, ValueError, "model_mass_scale"),
+    ("cascaded", E, {"feedforward": "some"}, ValueError, "feedforward"),
+    ("cascaded", E, {"discretization": "euler"}, ValueError, "discretization"),
+    ("elastic-lc", E, {"discretization": "rk4"}, ValueError, "discretization"),
+    ("elastic-lc", E, {"alpha": -3.0}, ValueError, "alpha"),
+    ("elastic-lc", E, {"z_normalization": "none"}, ValueError, "z_normalization"),
+    ("elastic-lc", E, {"eta_d": [0.0, 0.0]}, ValueError, "eta_d"),
+])
+def test_make_controller(name, env_id, options, error, match):
+    with pytest.raises(error, match=match):
+        make_controller(name, gym.make(env_id), **options)
+
+
+@pytest.mark.parametrize("env", [None, "lc_envs/FrictionArm-v0", 42])
+def test_make_controller_needs_an_environment(env):
+    with pytest.raises(TypeError, match="lc_envs environment"):
+        make_controller("rigid-lc", env)
+
+
+def test_controller_input_is_checked_and_its_state_never_poisoned():
+    env = gym.make(F)
+    ctrl = make_controller("friction-lc", env)
+    obs, _ = env.reset(seed=0)
+    with pytest.raises(RuntimeError, match="reset"):
+        ctrl.act(obs)  # before reset
+    ctrl.reset(obs)
+    before = ctrl.state_dict()
+    for bad, match in ((np.full(13, np.nan), "NaN or inf"), (np.zeros(12), "shape"), (np.r_[obs[:-1], -1.0], "H_d"),
+                       (["x"] * 13, "array of numbers")):
+        with pytest.raises(ValueError, match=match):
+            ctrl.act(bad)
+    after = ctrl.state_dict()
+    assert all(np.array_equal(before[k], after[k]) for k in before)
+    fresh = make_controller("friction-lc", env)
+    fresh.reset(obs)
+    np.testing.assert_array_equal(ctrl.act(obs), fresh.act(obs))
+
+
+def test_a_controller_meets_the_environment_it_was_built_for():
+    friction = make_controller("friction-lc", gym.make(F))
+    with pytest.raises(ValueError, match="built for lc_envs/FrictionArm-v0, not for lc_envs/ElasticArm-v0"):
+        rollout(gym.make(E, episode_seconds=0.01), friction, 0)
+    with pytest.raises(ValueError, match="built for"):
+        ResidualAction(gym.make(E), friction, 1.0)
+
+
+# --- wrappers ---------------------------------------------------------------------------------
+
+@pytest.mark.parametrize(("kwargs", "error", "match"), [
+    ({"mode": "bogus"}, ValueError, "mode"),
+    ({"action_repeat": 0}, ValueError, "action_repeat"),
+    ({"scale": -1.0}, ValueError, "scale"),
+    ({"base": 42}, ValueError, "base"),
+    ({"base": "none", "base_kwargs": {"K_H": 1.0}}, ValueError, "base_kwargs"),
+    ({"base_kwargs": {"K_q": 1.0}}, TypeError, "K_q"),
+    ({"bogus": 1}, TypeError, "unknown keyword"),
+])
+def test_residual_env(kwargs, error, match):
+    with pytest.raises(error, match=match):
+        gym.make("lc_envs/FrictionArmResidual-v0", **kwargs)
+
+
+def test_wrapper_arguments_and_actions():
+    plant = gym.make(F)
+    with pytest.raises(ValueError, match="mode"):
+        ResidualAction(plant, "friction-lc", 1.0, mode="joint")
+    with pytest.raises(ValueError, match="base_state"):
+        TaskFeatures(plant, base_state=True)
+    env = gym.make("lc_envs/FrictionArmResidual-v0")
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="shape"):
+        env.step(np.zeros(3))
+    with pytest.raises(ValueError, match="NaN"):
+        env.step(np.full(6, np.nan))
+
+
+# --- the command-line tools ---------------------------------------------------------------------
+
+def _cli(main, args, capsys):
+    """(exit status, stderr) of an in-process run of a CLI's main."""
+    try:
+        status = main(args)
+    except SystemExit as exit_:  # argparse
+        status = exit_.code
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    return status, err
+
+
+def _policy_dir(tmp_path, name, config, model=True):
+    directory = tmp_path / name
+    directory.mkdir()
+    (directory / "config.json").write_text(json.dumps(config))
+    if model:
+        (directory / "model.zip").write_bytes(b"not a model")
+    return directory
+
+
+LC_EVAL = [
+    (["--env", "lc_envs/Nope-v0", "--controller", "rigid-lc"], "not an lc_envs environment"),
+    (["--env", "CartPole-v1", "--controller", "rigid-lc"], "not an lc_envs environment"),
+    (["--env", F, "--controller", "rigid-lc", "--seed", "-1"], "--seed"),
+    (["--env", F, "--controller", "pid"], "unknown controller"),
+    (["--env", F, "--controller", "rigid-lc", "--env-kwargs", "{oops"], "not valid JSON"),
+    (["--env", F, "--controller", "rigid-lc", "--env-kwargs", "[1]"], "JSON object"),
+    (["--env", F, "--controller", "rigid-lc", "--env-kwargs", '{"H_d": -1}'], "H_d"),
+    (["--env", F, "--controller", "rigid-lc", "--env-kwargs", '{"H_d": "0.2"}'], "H_d"),
+    (["--env", F, "--controller", "rigid-lc", "--controller-kwargs", '{"K_q": 1}'], "K_q"),
+    (["--env", F, "--controller", "rigid-lc", "--workers", "0"], "--workers"),
+    (["--env", F, "--controller", "rigid-lc", "--episodes", "0"], "--episodes"),
+    (["--scenario", "nope"], "unknown scenario"),
+    (["--scenario", "default", "--env-kwargs", '{"H_d": 0.3}'], "--env-kwargs"),
+    (["--controller", "rigid-lc"], "--controller needs --env"),
+    (["--env", F, "--controller", "rigid-lc", "--scenario", "default"], "argument --scenario"),
+]
+
+
+@pytest.mark.parametrize(("args", "match"), LC_EVAL, ids=[f"{i}" for i in range(len(LC_EVAL))])
+def test_lc_eval(args, match, tmp_path, capsys):
+    status, err = _cli(lc_eval.main, [*args, "--out", str(tmp_path / "run"), "--quiet"], capsys)
+    assert status == 2 and match in err, err
+
+
+def test_lc_eval_output_directory_problems(tmp_path, capsys):
+    a_file = tmp_path / "file"
+    a_file.write_text("x")
+    for out in (a_file, a_file / "below", Path("/proc/lc-eval-cannot-write-here")):
+        status, err = _cli(lc_eval.main, ["--env", F, "--controller", "rigid-lc", "--out", str(out), "--quiet",
+                                          "--env-kwargs", '{"episode_seconds": 0.01}'], capsys)
+        assert status == 2 and "cannot write" in err, err
+    status, err = _cli(lc_eval.main, ["--summarize", str(tmp_path / "nothing")], capsys)
+    assert status == 2 and "run.json" in err
+
+
+def test_lc_eval_policy_directory_problems(tmp_path, capsys):
+    no_model = _policy_dir(tmp_path, "no-model", {"env_id": "lc_envs/FrictionArmResidual-v0", "env_kwargs": {},
+                                                  "algo": "sac", "base": "friction-lc"}, model=False)
+    incomplete = _policy_dir(tmp_path, "incomplete", {"env_id": "lc_envs/FrictionArmResidual-v0"})
+    bad_algo = _policy_dir(tmp_path, "bad-algo", {"env_id": "lc_envs/FrictionArmResidual-v0", "env_kwargs": {},
+                                                  "algo": "dqn", "base": "friction-lc"})
+    other_env = _policy_dir(tmp_path, "other-env", {"env_id": "lc_envs/ElasticArmResidual-v0", "env_kwargs": {},
+                                                    "algo": "sac", "base": "elastic-lc"})
+    (tmp_path / "not-json").mkdir()
+    (tmp_path / "not-json" / "config.json").write_text("{oops")
+    for args, match in ((["--policy", str(no_model)], "no model.zip"), (["--policy", str(incomplete)], "lacks"),
+                        (["--policy", str(bad_algo)], "algo"), (["--policy", str(tmp_path / "not-json")],
+                                                                "not valid JSON"),
+                        (["--policy", str(tmp_path)], "no config.json"),
+                        (["--env", F, "--controller", "rigid-lc", "--policy", str(other_env)], "trained on")):
+        status, err = _cli(lc_eval.main, [*args, "--out", str(tmp_path / "run"), "--quiet"], capsys)
+        assert status == 2 and match in err, err
+
+
+LC_TRAIN = [
+    (["--env", "lc_envs/Nope-v0", "--timesteps", "10"], "no residual environment"),
+    (["--env", "CartPole-v1", "--timesteps", "10"], "no residual environment"),
+    (["--env", F, "--timesteps", "10", "--seed", "-1"], "seed"),
+    (["--env", F, "--timesteps", "0"], "timesteps"),
+    (["--env", F, "--timesteps", "10", "--n-envs", "0"], "n_envs"),
+    (["--env", F, "--timesteps", "10", "--env-kwargs", '{"scale": -1}'], "scale"),
+    (["--env", F, "--timesteps", "10", "--env-kwargs", '{"mode": "bogus"}'], "mode"),
+    (["--env", F, "--timesteps", "10", "--env-kwargs", "{oops"], "not valid JSON"),
+    (["--env", F, "--timesteps", "10", "--base", "pid"], "unknown controller"),
+    (["--env", F, "--timesteps", "10", "--algo", "dqn"], "--algo"),
+    (["--env", F, "--timesteps", "10", "--resume"], "holds no"),
+]
+
+
+@pytest.mark.parametrize(("args", "match"), LC_TRAIN, ids=[f"{i}" for i in range(len(LC_TRAIN))])
+def test_lc_train(args, match, tmp_path, capsys):
+    status, err = _cli(lc_train.main, [*args, "--out", str(tmp_path / "run"), "--quiet"], capsys)
+    assert status == 2 and match in err, err
+
+
+def test_lc_train_hyperparameter_files(tmp_path, capsys):
+    bad_json, not_mapping, bad_yaml = tmp_path / "hp.json", tmp_path / "list.json", tmp_path / "hp.yaml"
+    bad_json.write_text("{oops")
+    not_mapping.write_text("[1, 2]")
+    bad_yaml.write_text("a: [1, 2")
+    for path, match in ((bad_json, f"{bad_json} is not valid JSON"), (not_mapping, "mapping"),
+                        (bad_yaml, f"{bad_yaml} is not valid YAML"), (tmp_path / "missing.json", "missing.json")):
+        status, err = _cli(lc_train.main, ["--env", F, "--timesteps", "10", "--hyperparams", str(path), "--out",
+                                           str(tmp_path / "run"), "--quiet"], capsys)
+        assert status == 2 and match in err, err
+    a_file = tmp_path / "file"
+    a_file.write_text("x")
+    status, err = _cli(lc_train.main, ["--env", F, "--timesteps", "10", "--out", str(a_file / "below"), "--quiet"],
+                       capsys)
+    assert status == 2 and "below" in err
+
+
+# --- resume: a run of another identity is refused, its directory untouched ---------------------------
+
+def _snapshot(directory: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(directory)): p.read_bytes() for p in sorted(directory.rglob("*")) if p.is_file()}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("change", "match"), [
+    (["--env-kwargs", '{"H_d": 0.2, "episode_seconds": 0.05}'], "env_kwargs"),
+    (["--seed", "1"], "seeds"),
+    (["--controller", "friction-lc"], "cases"),
+])
+def test_resume_refuses_another_run(change, match, tmp_path, capsys):
+    out = tmp_path / "run"
+    base = {"--env": F, "--controller": "rigid-lc", "--seed": "0", "--env-kwargs": '{"H_d": 0.3, "episode_seconds": 0.05}'}
+    args = [x for k, v in base.items() for x in (k, v)]
+    status, _ = _cli(lc_eval.main, [*args, "--episodes", "1", "--no-floquet", "--no-plots", "--out", str(out),
+                                    "--quiet"], capsys)
+    assert status == 0
+    before = _snapshot(out)
+    changed = dict(base)
+    changed[change[0]] = change[1]
+    args = [x for k, v in changed.items() for x in (k, v)]
+    status, err = _cli(lc_eval.main, [*args, "--episodes", "1", "--no-floquet", "--no-plots", "--out", str(out),
+                                      "--resume", "--quiet"], capsys)
+    assert status == 2 and "holds another run" in err and match in err, err
+    assert _snapshot(out) == before
+
+
+@pytest.mark.slow
+def test_resume_refuses_foreign_episodes_and_another_scenario(tmp_path, capsys):
+    out = tmp_path / "run"
+    args = ["--env", F, "--controller", "rigid-lc", "--env-kwargs", '{"episode_seconds": 0.05}', "--episodes", "1",
+            "--no-floquet", "--no-plots", "--out", str(out), "--quiet"]
+    assert _cli(lc_eval.main, args, capsys)[0] == 0
+    foreign = {"case": "someone-else", "seed": 0, "env": F, "controller": "rigid-lc", "env_kwargs": {},
+               "controller_kwargs": {}, "metrics": {}}
+    with (out / "episodes.jsonl").open("a") as f:
+        f.write(json.dumps(foreign) + "\n")
+    before = _snapshot(out)
+    status, err = _cli(lc_eval.main, [*args, "--resume"], capsys)
+    assert status == 2 and "an episode of another run" in err and "someone-else" in err, err
+    status, err = _cli(lc_eval.main, ["--scenario", "default", "--out", str(out), "--resume", "--quiet"], capsys)
+    assert status == 2 and "scenario 'adhoc' there, 'default' now" in err, err
+    assert _snapshot(out) == before
+
+
+# --- faults --------------------------------------------------------------------------------------
+
+def _session_members(sid: int) -> list[int]:
+    members = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[3]) == sid and fields[0] != "Z":  # session id; zombies are gone already
+                members.append(int(entry.name))
+    return members
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
+def test_a_killed_run_leaves_no_worker_behind(tmp_path):
+    """SIGKILL of lc-eval's main process with --workers 2: its workers notice and exit."""
+    proc = subprocess.Popen([sys.executable, "-m", "eval.cli", "--env", F, "--controller", "rigid-lc", "--episodes",
+                             "4", "--workers", "2", "--no-floquet", "--env-kwargs", '{"episode_seconds": 60}',
+                             "--out", str(tmp_path / "run"), "--quiet"], start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 60
+    while len(_session_members(proc.pid)) < 3 and time.time() < deadline:  # main and two workers
+        time.sleep(0.5)
+    assert len(_session_members(proc.pid)) >= 3
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    time.sleep(10)
+    assert _session_members(proc.pid) == []
+
+
+# --- any valid keywords make an environment whose info has the documented keys ----------------------
+
+INFO_KEYS = {"time", "H", "H_d", "H_tilde", "x", "xdot", "v", "motor_power", "reward_energy", "reward_constraint",
+             "reward_effort", "diverged"}
+
+keywords = st.fixed_dictionaries({}, optional={
+    "H_d": st.one_of(st.floats(0.0, 2.0), st.just([[0.0, 0.5], [0.01, 0.1]])),
+    "control_dt": st.sampled_from([1e-3, 2e-3, 5e-3]),
+    "initial_state": st.sampled_from(["paper", "equilibrium", "random"]),
+    "reset_noise_scale": st.floats(0.0, 0.2),
+    "obs_noise": st.floats(0.0, 0.01),
+    "action_delay": st.integers(0, 3),
+    "torque_limit": st.floats(1.0, 1000.0),
+    "episode_seconds": st.floats(0.01, 5.0),
+    "energy_weight": st.floats(0.0, 10.0),
+})
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(env_id=st.sampled_from([E, F]), kwargs=keywords, seed=st.integers(0, 2**16))
+def test_valid_keywords_make_a_working_environment(env_id, kwargs, seed):
+    env = gym.make(env_id, **kwargs)
+    obs, info = env.reset(seed=seed)
+    assert env.observation_space.contains(obs) and INFO_KEYS <= set(info)
+    for _ in range(3):
+        obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        assert INFO_KEYS <= set(info) and obs.shape == env.observation_space.shape
+        if truncated:
+            break
