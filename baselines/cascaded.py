@@ -67,8 +67,8 @@ class CascadedController(AnalyticController):
     def _reset(self, q: np.ndarray, qdot: np.ndarray, theta: np.ndarray, theta_dot: np.ndarray) -> None:
         self._tau_des_ddot_prev = np.full(len(self.K), np.nan)
 
-    def _act(self, q: np.ndarray, qdot: np.ndarray, theta: np.ndarray, theta_dot: np.ndarray, h_d: float
-             ) -> np.ndarray:
+    def _act(self, q: np.ndarray, qdot: np.ndarray, theta: np.ndarray, theta_dot: np.ndarray, h_d: float,
+             link_torque: np.ndarray | None) -> np.ndarray:
         g = self.gains
         qddot, qdddot = link_acceleration_and_jerk(self.model, self.K, q, qdot, theta, theta_dot)
         tau_des = self.rigid.desired_torque(q, qdot, h_d)
@@ -76,6 +76,8 @@ class CascadedController(AnalyticController):
         _, tau_des_dot, tau_des_ddot = taylor_derivatives(
             lambda q_, qdot_: self.rigid.desired_torque(q_, qdot_, h_d), (q, qdot), (qdot, qddot), (qddot, qdddot),
             g.fd_step, f0=tau_des)
+        if link_torque is not None:  # held over the period: no derivatives
+            tau_des = tau_des + link_torque
         # forcing of the continuous variant's error dynamics ë + D_τ ė + K_τ e = d
         if g.feedforward == "full":
             d = 0.0

@@ -131,6 +131,11 @@ class ElasticLimitCycleController(AnalyticController):
         m = self.model.mass_matrix(q) if mass_matrix is None else mass_matrix
         return energy(kinetic_energy(m, qdot), self.potential.value(q), self.potential.value(q_bar))
 
+    def energy_estimate(self, obs: np.ndarray) -> float:
+        """H of E(14) [J] at the state in ``obs`` with the current η and the last q̄_x(η)."""
+        obs = self._checked(obs)
+        return self.energy(obs[self.obs_slices["q"]], obs[self.obs_slices["qdot"]], self.eta, self.q_bar)
+
     def solve_q_bar(self, eta: np.ndarray) -> np.ndarray:
         """q̄_x(η), warm-started from the last two solutions (linear extrapolation)."""
         self.potential.eta = eta
@@ -162,8 +167,8 @@ class ElasticLimitCycleController(AnalyticController):
         clone.minimizer, clone.potential = copy.copy(self.minimizer), copy.copy(self.potential)
         return clone
 
-    def _act(self, q: np.ndarray, qdot: np.ndarray, theta: np.ndarray, theta_dot: np.ndarray, h_d: float
-             ) -> np.ndarray:
+    def _act(self, q: np.ndarray, qdot: np.ndarray, theta: np.ndarray, theta_dot: np.ndarray, h_d: float,
+             link_torque: np.ndarray | None) -> np.ndarray:
         g = self.gains
         q_bar = self.solve_q_bar(self.eta)
         dec = self.task.nullspace.evaluate(q, qdot)
@@ -177,6 +182,8 @@ class ElasticLimitCycleController(AnalyticController):
         k = self.K
         tau_s, tau_s_dot = k * (theta - q), k * (theta_dot - qdot)
         tau_des = k * (self.eta - q) + tau_d
+        if link_torque is not None:  # held over the period: no derivatives
+            tau_des = tau_des + link_torque
         tau_des_dot = k * (self.eta_dot - qdot) + tau_d_dot
         # τ⃛_des = −K q⃛ + τ⃛_d within the period (η is quadratic there); τ⃛_d by the backward
         # difference of τ̈_d, a third-order term: even a wrong one moves the prediction by Δt³/6

@@ -57,7 +57,7 @@ class FrictionCompensatedController(AnalyticController):
         self.sigma = np.zeros_like(self.s_d)
         self.pi_hat = self.gains.pi_hat0.copy()
 
-    def _act(self, q: np.ndarray, qdot: np.ndarray, h_d: float) -> np.ndarray:
+    def _act(self, q: np.ndarray, qdot: np.ndarray, h_d: float, link_torque: np.ndarray | None) -> np.ndarray:
         g = self.gains
         dec = self.task.nullspace.evaluate(q, qdot)
 
@@ -83,4 +83,4 @@ class FrictionCompensatedController(AnalyticController):
         self.sigma = self.sigma + self.dt * sgn
         pi_hat = self.pi_hat + self.dt * g.P * zy * (h_tilde * dec.v)
         self.pi_hat = np.minimum(pi_hat, 0.0) if g.projection else pi_hat
-        return tau
+        return tau if link_torque is None else tau + link_torque

@@ -8,7 +8,8 @@ one from an ``lc-train`` run directory:
 - ``DIR/config.json``: how the policy's environment is built (a residual environment id and
   its keywords, see :mod:`baselines.residual`) and how it was trained;
 - ``DIR/model.zip``: the model (loadable with SB3's ``Algo.load``);
-- ``DIR/vecnormalize.pkl``: the observation normalization, if training used one.
+- ``DIR/vecnormalize.pkl``: the observation normalization, if training used one
+  (``best_vecnormalize.pkl``: its statistics when ``best_model.zip`` was saved).
 """
 
 from __future__ import annotations
@@ -115,7 +116,8 @@ class LearnedPolicy(SB3Policy):
         self.config = read_config(self.directory, model_file)
         model = algorithm_class(self.config["algo"]).load(self.directory / model_file, device="cpu")
         normalizer = None
-        stats_path = self.directory / "vecnormalize.pkl"
+        # each model with the normalization statistics it was saved with
+        stats_path = self.directory / ("best_vecnormalize.pkl" if model_file == "best_model.zip" else "vecnormalize.pkl")
         if stats_path.exists():
             with stats_path.open("rb") as f:
                 normalizer = pickle.load(f)  # VecNormalize without its environment: statistics only

@@ -11,6 +11,9 @@ and lc-eval treat analytic and learned policies alike:
 
 - ``reset(obs)`` starts an episode (initializes ξ from the first observation);
 - ``act(obs)`` is one control tick for a single observation (``reset`` must come first);
+  ``act(obs, link_torque=r)`` adds r to the link torque the law asks for (the desired link
+  torque τ_d of an elastic-joint design, which its torque loop then realizes; the motor
+  torque of a rigid one): the entry point of a residual that acts through the design;
 - ``predict(obs, state=None, episode_start=None, deterministic=True)`` accepts a batch of
   observations from a vectorized environment, keeps one internal state per sub-environment
   and resets it where ``episode_start`` is true.
@@ -95,12 +98,23 @@ class AnalyticController(ABC):
         self._last = {}
         self._ready = True
 
-    def act(self, obs: np.ndarray) -> np.ndarray:
-        """Motor torques [N m] for this tick; advances the internal state by one period."""
+    def act(self, obs: np.ndarray, link_torque: np.ndarray | None = None) -> np.ndarray:
+        """Motor torques [N m] for this tick; advances the internal state by one period.
+
+        Args:
+            obs: the environment's observation.
+            link_torque: a torque [N m] (one per link joint) added to the link torque the
+                law asks for (module docstring); None adds nothing.
+        """
         if not self._ready:
             raise RuntimeError(f"{self.name}: call reset(obs) at the start of an episode before act(obs)")
         obs = self._checked(obs)
-        u = self._act(*(obs[s] for s in self._parts), float(obs[self._h_d_index]))
+        if link_torque is not None:
+            link_torque = np.asarray(link_torque, dtype=np.float64)
+            if link_torque.shape != self.action_low.shape or not np.isfinite(link_torque).all():
+                raise ValueError(f"{self.name}: link_torque must be {self.action_low.shape[0]} finite torques [N m], "
+                                 f"got {link_torque.tolist()}")
+        u = self._act(*(obs[s] for s in self._parts), float(obs[self._h_d_index]), link_torque)
         if not math.isfinite(u.dot(u)) and not np.isfinite(u).all():
             # _act commits the internal state only after the torques are computed; roll back
             raise ValueError(f"{self.name}: the control law gave non-finite torques {u.tolist()} for this state")
@@ -111,9 +125,10 @@ class AnalyticController(ABC):
         """Initialize the internal state from the first observation's ``plant_parts``."""
 
     @abstractmethod
-    def _act(self, *parts_and_h_d) -> np.ndarray:
-        """The torques for the ``plant_parts`` of an observation and H_d [J]; commits the
-        internal state of the next tick only once everything is computed."""
+    def _act(self, *parts_h_d_and_link_torque) -> np.ndarray:
+        """The torques for the ``plant_parts`` of an observation, H_d [J] and the added link
+        torque (or None); commits the internal state of the next tick only once everything
+        is computed."""
 
     def _checked(self, obs) -> np.ndarray:
         """The observation as float64, or ValueError naming what is wrong with it."""
@@ -129,6 +144,14 @@ class AnalyticController(ABC):
         if obs[self._h_d_index] < 0.0:
             raise ValueError(f"{self.name}: observation's H_d must be >= 0 J, got {obs[self._h_d_index]}")
         return obs
+
+    def energy_estimate(self, obs: np.ndarray) -> float:
+        """The energy H [J] the controller's model assigns to the state in ``obs``, with its
+        current internal state: the energy it regulates towards H_d (the plant's own differs
+        under a model error)."""
+        obs = self._checked(obs)
+        q, qdot = obs[self.obs_slices["q"]], obs[self.obs_slices["qdot"]]
+        return self.task.terms(q, qdot)[0]
 
     def diagnostics(self) -> dict[str, Any]:
         """Controller-internal quantities of the last tick, for logging and plots."""

@@ -1,17 +1,41 @@
 """Residual-action and task-feature wrappers, for learning on top of the analytic controllers.
 
-- :class:`ResidualAction`: the agent's action a ∈ [−1, 1]ᵏ is added to an analytic base
-  controller's torque, u = u_base(obs) + scale · r(a), clipped to the motor limits. With
-  ``mode="torque"`` r(a) = a (one entry per motor); with ``mode="nullspace"`` a is one number
-  and r(a) = Nᵀ a, a generalized force along the dynamically consistent nullspace direction:
-  in the transformed dynamics J_N⁻ᵀ Nᵀ = [0; 1] (J^{+M}ᵀ Nᵀ = 0), so it acts on the motion
-  along the submanifold only and cannot fight the constraint controller. (For the elastic
-  arm the residual is a motor torque, which reaches the links through the springs.) The base
-  runs at every control tick; with ``action_repeat=k`` the residual is held for k ticks and
-  their rewards are summed. ``a = 0`` reproduces the base controller bit for bit.
+- :class:`ResidualAction`: the agent's action a ∈ [−1, 1]ᵏ corrects an analytic base
+  controller. Four modes, for four ways a base can fall short:
+
+  - ``"torque"``: u = u_base + scale · a, one entry per motor;
+  - ``"nullspace"``: u = u_base + scale · a Nᵀ, one entry: a generalized force along the
+    dynamically consistent nullspace direction; in the transformed dynamics
+    J_N⁻ᵀ Nᵀ = [0; 1] (J^{+M}ᵀ Nᵀ = 0), so it moves the arm along the submanifold only and
+    cannot fight the constraint controller (nor remove a constraint offset);
+  - ``"link"``: scale · a (one entry per link joint) is added to the link torque the base's
+    law asks for (``AnalyticController.act(obs, link_torque=...)``): the desired link torque
+    τ_d of an elastic-joint design, which its torque loop then realizes, the motor torque of
+    a rigid one. On an elastic arm a torque added at the motors is partly rejected by the
+    base's torque loop, which sees it as a disturbance; added to τ_d it passes through;
+  - ``"link_target"``: ``"link"`` plus one entry that moves the energy the base regulates,
+    H_d → H_d (1 + target_scale · a[-1]). A base with a wrong model regulates its model's
+    energy, not the plant's; no torque removes that offset without fighting the base's
+    energy loop, while a shifted target removes it through that loop;
+  - ``"model"``: one entry, the rate of a correction w ∈ [−1, 1] of the masses of the
+    base's model, s → s (1 + model_scale · w), with ẇ = model_rate · a (w = 0 at reset; the
+    observation holds w). The base's law (torque and internal state) is evaluated with its
+    model and with the model at s (1 ± model_scale), and interpolated linearly in w. A wrong
+    mass model is an error in every model-dependent term at once (gravity, inertia, the
+    energy the base regulates); this residual corrects them together, and nothing else. The
+    agent sets a rate, not w itself: the error is a constant of the episode that no single
+    observation reveals, while its effects (the energy and constraint offsets) are visible,
+    so a memoryless policy can act as a learned adaptation law, integrating them into w.
+
+  The base runs at every control tick; with ``action_repeat=k`` the residual is held for k
+  ticks and their rewards are summed. ``a = 0`` reproduces the base controller bit for bit.
+  ``base_randomization`` draws base options anew at every reset (domain randomization over
+  the base's model error, from a generator seeded by ``reset(seed=...)``). A base that fails
+  (no constrained minimum, non-finite torques) ends the episode with ``truncated=True`` and
+  the reason in ``info``.
 - :class:`TaskFeatures`: appends the task features (H̃, x, ẋ, v) to the observation (which
-  already holds the plant state and H_d), and optionally the base controller's internal
-  state.
+  already holds the plant state and H_d), the base's own energy error (the energy its model
+  assigns to the state, minus H_d) and optionally the base controller's internal state.
 - :func:`make_residual_env`: the registered ``lc_envs/ElasticArmResidual-v0`` and
   ``lc_envs/FrictionArmResidual-v0`` (each plant with its analytic base; the ids are
   registered by :mod:`lc_envs.registration` with a string entry point to this function).
@@ -19,6 +43,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import gymnasium as gym
@@ -27,92 +52,163 @@ from gymnasium import spaces
 
 from baselines.policy import AnalyticController
 from baselines.registry import make_controller
-from lc_envs.registration import ELASTIC_ARM, FRICTION_ARM
+from lc_envs.constrained_minimum import ConstrainedMinimumError
+from lc_envs.registration import ELASTIC_ARM, FRICTION_ARM, check_episode_steps, make_env, residual_id
 from lc_envs.validation import as_scalar
 
-__all__ = ["MODES", "RESIDUAL_BASES", "ResidualAction", "TaskFeatures", "make_residual_env"]
+__all__ = ["MODES", "RESIDUAL_BASES", "RESIDUAL_DEFAULTS", "ResidualAction", "TaskFeatures", "make_residual_env"]
 
 #: the residual's action spaces (module docstring)
-MODES = ("torque", "nullspace")
+MODES = ("torque", "nullspace", "link", "link_target", "model")
+_BASE_MODES = ("link", "link_target", "model")
 
 #: default base controller and residual scale [N m] per plant and mode
 RESIDUAL_BASES = {
-    ELASTIC_ARM: {"base": "elastic-lc", "scale": {"torque": 20.0, "nullspace": 20.0}},
-    FRICTION_ARM: {"base": "friction-lc", "scale": {"torque": 2.0, "nullspace": 2.0}},
+    ELASTIC_ARM: {"base": "elastic-lc", "scale": {"torque": 20.0, "nullspace": 20.0, "link": 5.0, "link_target": 5.0,
+                                                  "model": 1.0}},
+    FRICTION_ARM: {"base": "friction-lc", "scale": {"torque": 2.0, "nullspace": 2.0, "link": 2.0, "link_target": 2.0,
+                                                    "model": 1.0}},
 }
 
 
 class ResidualAction(gym.Wrapper):
-    """u = u_base(obs) + scale · r(a), a ∈ [−1, 1] (see the module docstring).
+    """An analytic base controller corrected by the agent's action (see the module docstring).
 
     Args:
         env: an lc_envs environment.
         base: registry name of the base controller, a controller instance, or ``"none"``
-            (no base: u = scale · r(a), reinforcement learning from scratch).
-        scale: residual torque at |a| = 1 [N m] (> 0).
-        mode: ``"torque"`` (one residual per motor) or ``"nullspace"`` (one, along Nᵀ).
+            (no base: u = scale · a, reinforcement learning from scratch; modes ``torque``
+            and ``nullspace`` only).
+        scale: residual torque at |a| = 1 [N m] (> 0; unused by ``model``).
+        mode: one of :data:`MODES`.
         action_repeat: control ticks per agent step (the residual is held, the base is not).
         base_kwargs: options for the base controller (:func:`baselines.make_controller`).
+        target_scale: relative shift of the base's energy target at |a[-1]| = 1
+            (``link_target``; in (0, 1]).
+        model_scale: relative change of the base's model masses at |w| = 1 (``model``; in (0, 0.9]).
+        model_rate: rate of the model correction w at |a| = 1 [1/s] (``model``; > 0).
+        base_randomization: base options drawn uniformly at each reset, name -> (low, high),
+            e.g. ``{"model_mass_scale": (0.85, 1.15)}`` (needs a base given by name).
     """
 
     def __init__(self, env: gym.Env, base: Any, scale: float, mode: str = "torque", action_repeat: int = 1,
-                 base_kwargs: dict[str, Any] | None = None):
+                 base_kwargs: dict[str, Any] | None = None, target_scale: float = 0.3,
+                 base_randomization: dict[str, Any] | None = None, model_scale: float = 0.2,
+                 model_rate: float = 1.0):
         super().__init__(env)
         if not isinstance(mode, str) or mode not in MODES:
-            raise ValueError(f"mode must be 'torque' or 'nullspace', got {mode!r}")
+            raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
         if isinstance(action_repeat, bool) or not isinstance(action_repeat, (int, np.integer)) or action_repeat < 1:
             raise ValueError(f"action_repeat must be an integer >= 1, got {action_repeat!r}")
         self.scale = as_scalar(scale, "scale", low=0.0, low_inclusive=False)
+        self.target_scale = as_scalar(target_scale, "target_scale", low=0.0, high=1.0, low_inclusive=False)
+        self.model_scale = as_scalar(model_scale, "model_scale", low=0.0, high=0.9, low_inclusive=False)
+        self.model_rate = as_scalar(model_rate, "model_rate", low=0.0, low_inclusive=False)
         self.mode = mode
         self.action_repeat = int(action_repeat)
+        if base_kwargs is not None and not isinstance(base_kwargs, dict):
+            raise ValueError(f"base_kwargs must be a dict of controller options, got {base_kwargs!r}")
+        self._base_name: str | None = None
+        self._base_kwargs = dict(base_kwargs or {})
         if isinstance(base, AnalyticController):
-            if base_kwargs:
-                raise ValueError("base_kwargs apply only when base is a controller name")
+            if base_kwargs or base_randomization:
+                raise ValueError("base_kwargs and base_randomization apply only when base is a controller name")
             base.check_env(env)
             self.base = base
         elif base is None or base == "none":
-            if base_kwargs:
-                raise ValueError("base_kwargs need a base controller")
+            if base_kwargs or base_randomization:
+                raise ValueError("base_kwargs and base_randomization need a base controller")
             self.base = None
         elif isinstance(base, str):
-            if base_kwargs is not None and not isinstance(base_kwargs, dict):
-                raise ValueError(f"base_kwargs must be a dict of controller options, got {base_kwargs!r}")
-            self.base = make_controller(base, env, **(base_kwargs or {}))
+            self._base_name = base
+            self.base = make_controller(base, env, **self._base_kwargs)
         else:
             raise ValueError(f"base must be a controller name, a controller or 'none', got {base!r}")
+        if self.base is None and mode in _BASE_MODES:
+            raise ValueError(f"mode {mode!r} acts through a base controller; base='none' takes 'torque' or 'nullspace'")
+        if mode == "model" and self._base_name is None:
+            raise ValueError("mode 'model' builds the base at other mass scales: give the base by name")
+        self._alternates: tuple[AnalyticController, AnalyticController] | None = None
+        self.base_randomization = _check_randomization(base_randomization, self._base_kwargs)
+        self._rng = np.random.default_rng()
         self._plant = env.unwrapped
         self._high = self._plant.torque_limit  # float64, as the plant clips
         self._low = -self._high
-        n = 1 if mode == "nullspace" else self._plant.action_space.shape[0]
-        self.action_space = spaces.Box(-1.0, 1.0, shape=(n,), dtype=np.float32)
+        self._h_d_index = self._plant.obs_slices["H_d"].start
+        n = self._plant.action_space.shape[0]
+        size = {"torque": n, "nullspace": 1, "link": n, "link_target": n + 1, "model": 1}[mode]
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(size,), dtype=np.float32)
         self._obs: np.ndarray | None = None
+        self._w = 0.0
+        self._dw = self.model_rate * self._plant.dt * self.action_repeat  # w per agent step at |a| = 1
+
+    @property
+    def model_correction(self) -> float:
+        """The model correction w of mode ``model`` (0 in the other modes)."""
+        return self._w
+
+    @property
+    def episode_steps(self) -> int:
+        """Agent steps of one episode."""
+        return math.ceil(self._plant.episode_steps / self.action_repeat)
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        """Reset the plant and the base controller; ``options["base_state"]`` (a
-        :meth:`base_state_dict`) then restores the base controller's internal state, the
-        other options go to the plant."""
+        """Reset the plant and the base controller (drawing its randomized options first);
+        ``options["base_state"]`` (a :meth:`base_state_dict`) then restores the base
+        controller's internal state, the other options go to the plant. ``info["base_kwargs"]``
+        holds the options drawn."""
         options = dict(options or {})
         base_state = options.pop("base_state", None)
         if base_state is not None and self.base is None:
             raise ValueError("options['base_state'] needs a base controller")
+        if base_state is not None:
+            base_state = dict(base_state)
+            self._w = float(base_state.pop("model_correction", 0.0))
+        else:
+            self._w = 0.0
+        if seed is not None:
+            self._rng = np.random.default_rng([seed, 0x5EED])
         obs, info = self.env.reset(seed=seed, options=options or None)
+        kwargs = self._base_kwargs
+        if self.base_randomization:
+            drawn = {k: float(self._rng.uniform(lo, hi)) for k, (lo, hi) in self.base_randomization.items()}
+            kwargs = {**kwargs, **drawn}
+            self.base = make_controller(self._base_name, self.env, **kwargs)
+            info = dict(info, base_kwargs=drawn)
+        if self.mode == "model" and (self._alternates is None or self.base_randomization):
+            s = np.asarray(kwargs.get("model_mass_scale", 1.0), dtype=float)
+            self._alternates = tuple(
+                make_controller(self._base_name, self.env,
+                                **{**kwargs, "model_mass_scale": s * (1.0 + sign * self.model_scale)})
+                for sign in (-1.0, 1.0))
         if self.base is not None:
             self.base.reset(obs)
+            for alternate in self._alternates or ():
+                alternate.reset(obs)
             if base_state is not None:
                 self.base.load_state_dict(base_state)
         self._obs = obs
         return obs, info
 
     def base_state_dict(self) -> dict[str, np.ndarray] | None:
-        """A copy of the base controller's internal state (None without a base)."""
-        return None if self.base is None else self.base.state_dict()
+        """A copy of the base controller's internal state (None without a base), with the
+        model correction w in mode ``model``."""
+        if self.base is None:
+            return None
+        state = self.base.state_dict()
+        if self.mode == "model":
+            state["model_correction"] = self._w
+        return state
 
     def residual_torque(self, action: np.ndarray, obs: np.ndarray) -> np.ndarray:
-        """scale · r(a) [N m] for the plant state in ``obs``."""
-        if self.mode == "torque":
-            return self.scale * action
-        n_row = self._plant.task.nullspace.projector(obs[self._plant.obs_slices["q"]])
-        return (self.scale * float(action[0])) * n_row
+        """scale · r(a) [N m] for the plant state in ``obs``: added to the motor torques
+        (``torque``, ``nullspace``) or to the base's link torque (``link``, ``link_target``)."""
+        if self.mode == "nullspace":
+            n_row = self._plant.task.nullspace.projector(obs[self._plant.obs_slices["q"]])
+            return (self.scale * float(action[0])) * n_row
+        if self.mode == "model":
+            return np.zeros_like(self._high)
+        return self.scale * action[:len(self._high)]
 
     def step(self, action):
         a = np.asarray(action, dtype=np.float64)
@@ -121,11 +217,23 @@ class ResidualAction(gym.Wrapper):
         if not np.isfinite(a).all():
             raise ValueError(f"residual action contains NaN or inf: {a.tolist()}")
         a = np.clip(a, -1.0, 1.0)
+        through_base = self.mode in _BASE_MODES
+        target = 1.0 + self.target_scale * float(a[-1]) if self.mode == "link_target" else None
+        if self.mode == "model":
+            self._w = min(max(self._w + self._dw * float(a[0]), -1.0), 1.0)
         total = 0.0
         for _ in range(self.action_repeat):
-            u_base = self.base.act(self._obs) if self.base is not None else np.zeros_like(self._high)
             u_res = self.residual_torque(a, self._obs)
-            u = np.minimum(np.maximum(u_base + u_res, self._low), self._high)
+            try:
+                if self.mode == "model":
+                    u_base, u = self._model_torque(self._w)
+                    u_res = u - u_base
+                else:
+                    u_base = self._base_torque(u_res if through_base else None, target)
+                    u = u_base if through_base else u_base + u_res
+            except (ConstrainedMinimumError, ValueError) as err:
+                return self._base_failed(err)
+            u = np.minimum(np.maximum(u, self._low), self._high)
             obs, reward, terminated, truncated, info = self.env.step(u)
             total += float(reward)
             self._obs = obs
@@ -134,42 +242,107 @@ class ResidualAction(gym.Wrapper):
         info = dict(info, base_torque=u_base, residual_torque=u_res)
         return obs, total, terminated, truncated, info
 
+    def _base_torque(self, link_torque: np.ndarray | None, target: float | None) -> np.ndarray:
+        if self.base is None:
+            return np.zeros_like(self._high)
+        obs = self._obs
+        if target is not None:
+            obs = obs.copy()
+            obs[self._h_d_index] *= target
+        return self.base.act(obs, link_torque=link_torque)
+
+    def _model_torque(self, w: float) -> tuple[np.ndarray, np.ndarray]:
+        """(the base's torque, the torque of its law with the masses rescaled by 1 + model_scale · w)."""
+        state = self.base.state_dict()
+        u_base = self.base.act(self._obs)
+        if w == 0.0:
+            return u_base, u_base
+        alternate = self._alternates[w > 0.0]
+        w = abs(w)
+        alternate.load_state_dict(state)
+        u_alt = alternate.act(self._obs)
+        # the internal state moves as the torque does: linearly between the two laws
+        ours, theirs = self.base.state_dict(), alternate.state_dict()
+        self.base.load_state_dict({k: ours[k] + w * (theirs[k] - ours[k]) for k in ours})
+        return u_base, u_base + w * (u_alt - u_base)
+
+    def _base_failed(self, err: Exception):
+        # the plant's own diverged-step info, so every key is there (NaN where no value exists)
+        info = self._plant._diverged_info(f"base controller failed at t={self._plant.time:.4f} s: {err}")
+        self._plant._needs_reset = True
+        return self._obs.copy(), 0.0, False, True, info
+
+
+def _check_randomization(spec: dict[str, Any] | None, fixed: dict[str, Any]) -> dict[str, tuple[float, float]]:
+    """``base_randomization`` as name -> (low, high), or ValueError naming what is wrong."""
+    if spec is None:
+        return {}
+    if not isinstance(spec, dict):
+        raise ValueError(f"base_randomization must be a dict of option -> [low, high], got {spec!r}")
+    out = {}
+    for name, bounds in spec.items():
+        if name in fixed:
+            raise ValueError(f"base_randomization: {name!r} is also fixed in base_kwargs")
+        if not isinstance(bounds, (list, tuple)) or len(bounds) != 2:
+            raise ValueError(f"base_randomization[{name!r}] must be [low, high], got {bounds!r}")
+        low = as_scalar(bounds[0], f"base_randomization[{name!r}] low")
+        high = as_scalar(bounds[1], f"base_randomization[{name!r}] high", low=low)
+        out[name] = (low, high)
+    return out
+
 
 class TaskFeatures(gym.Wrapper):
-    """Observation = [plant state, H_d, H̃, x, ẋ, v] (+ the base controller's internal state).
+    """Observation = [plant state, H_d, H̃, x, ẋ, v, H̃_base, w] (+ the base controller's internal state).
 
-    The features come from the environment's ``info`` (exact plant quantities even with
-    observation noise). ``obs_slices`` of the result names the new parts.
+    H̃, x, ẋ and v come from the environment's ``info``: exact plant quantities even with
+    observation noise. H̃_base is the base controller's own energy error, the energy its
+    model assigns to the observed state (with its internal state) minus H_d: under a model
+    error the two energy errors differ, and their difference is what the base gets wrong.
+    It is there when a :class:`ResidualAction` with a base is inside; w, the residual's model
+    correction, when that residual is in mode ``model``. ``obs_slices`` of the
+    result names the new parts.
 
     Args:
         env: an lc_envs environment, possibly wrapped in :class:`ResidualAction`.
-        base_state: also append the base controller's internal state (needs a
-            :class:`ResidualAction` inside).
+        base_state: also append the base controller's internal dynamic state (η, η̇, q̄ of
+            elastic-lc; s_d, σ, π̂ of friction-lc; needs a :class:`ResidualAction` with a
+            base inside).
     """
 
     def __init__(self, env: gym.Env, base_state: bool = False):
         super().__init__(env)
         plant = env.unwrapped
-        self._residual = _find_residual(env) if base_state else None
-        if base_state and (self._residual is None or self._residual.base is None):
+        residual = _find_residual(env)
+        self._residual = residual if residual is not None and residual.base is not None else None
+        if base_state and self._residual is None:
             raise ValueError("base_state=True needs a ResidualAction wrapper with a base controller inside")
+        self._base_state = bool(base_state)
         m = plant.task.constraint.dim
         n_obs = plant.observation_space.shape[0]
+        self._h_d_index = plant.obs_slices["H_d"].start
         self.obs_slices = dict(plant.obs_slices)
-        start = n_obs
-        for name, size in (("H_tilde", 1), ("x", m), ("xdot", m), ("v", 1)):
-            self.obs_slices[name] = slice(start, start + size)
-            start += size
+        sizes = [("H_tilde", 1), ("x", m), ("xdot", m), ("v", 1)]
         if self._residual is not None:
-            size = sum(np.size(v) for v in self._residual.base.state_dict().values())
-            self.obs_slices["base_state"] = slice(start, start + size)
+            sizes.append(("H_tilde_base", 1))
+            if self._residual.mode == "model":
+                sizes.append(("model_correction", 1))
+        if self._base_state:
+            sizes.append(("base_state", sum(np.size(v) for v in _public_state(self._residual.base))))
+        start = n_obs
+        for name, size in sizes:
+            self.obs_slices[name] = slice(start, start + size)
             start += size
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(start,), dtype=np.float64)
 
     def _features(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
         parts = [obs, [info["H_tilde"]], info["x"], info["xdot"], [info["v"]]]
         if self._residual is not None:
-            parts += [np.ravel(v) for v in self._residual.base.state_dict().values()]
+            base = self._residual.base  # drawn anew at each reset under base_randomization
+            parts.append([base.energy_estimate(obs) - obs[self._h_d_index]])
+            if self._residual.mode == "model":
+                parts.append([self._residual.model_correction])
+            if self._base_state:
+                parts += [np.ravel(v) for v in _public_state(base)]
         return np.concatenate(parts).astype(np.float64)
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
@@ -185,6 +358,12 @@ class TaskFeatures(gym.Wrapper):
         return self._last, reward, terminated, truncated, info
 
 
+def _public_state(base: AnalyticController) -> list[np.ndarray]:
+    # the controller's dynamic state (η, η̇, q̄; s_d, σ, π̂), without the solver and
+    # difference memories (underscored: warm starts, previous-tick values, NaN before the first)
+    return [v for k, v in base.state_dict().items() if not k.startswith("_")]
+
+
 def _find_residual(env: gym.Env) -> ResidualAction | None:
     while isinstance(env, gym.Wrapper):
         if isinstance(env, ResidualAction):
@@ -193,7 +372,11 @@ def _find_residual(env: gym.Env) -> ResidualAction | None:
     return None
 
 
-_WRAPPER_KEYS = ("base", "scale", "mode", "action_repeat", "base_kwargs", "base_state")
+_WRAPPER_KEYS = ("base", "scale", "mode", "action_repeat", "base_kwargs", "base_state", "target_scale",
+                 "base_randomization", "model_scale", "model_rate")
+#: the residual ids' defaults, sized for learning: 10 s episodes from seeded random starts,
+#: the agent acting every 10 control ticks (100 Hz): 1000 agent steps per episode
+RESIDUAL_DEFAULTS = {"episode_seconds": 10.0, "initial_state": "random", "action_repeat": 10}
 
 
 def make_residual_env(plant_id: str, **kwargs: Any) -> gym.Env:
@@ -201,22 +384,30 @@ def make_residual_env(plant_id: str, **kwargs: Any) -> gym.Env:
 
     Keywords: ``base`` (controller name, default the plant's analytic controller; ``"none"``
     for learning from scratch), ``scale`` [N m] (default per plant and mode; without a base,
-    the motor torque limit), ``mode``, ``action_repeat``, ``base_kwargs``, ``base_state``;
-    every other keyword goes to the plant (see its environment).
+    the motor torque limit), ``mode``, ``action_repeat``, ``base_kwargs``, ``base_state``,
+    ``target_scale``, ``base_randomization``, ``model_scale``, ``model_rate`` (see
+    :class:`ResidualAction`); every other
+    keyword goes to the plant (see its environment). Defaults that differ from the plant's:
+    :data:`RESIDUAL_DEFAULTS`.
     """
     defaults = RESIDUAL_BASES[plant_id]
+    kwargs = {**RESIDUAL_DEFAULTS, **kwargs}
     wrapper = {k: kwargs.pop(k) for k in list(kwargs) if k in _WRAPPER_KEYS}
     mode = wrapper.get("mode", "torque")
     if not isinstance(mode, str) or mode not in MODES:
-        raise ValueError(f"mode must be 'torque' or 'nullspace', got {mode!r}")
+        raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
     base = wrapper.get("base", defaults["base"])
-    plant = gym.make(plant_id, disable_env_checker=True, **kwargs)  # the outer gym.make checks the wrapped env
+    # the outer gym.make checks the wrapped env and applies the residual id's TimeLimit
+    plant = make_env(plant_id, disable_env_checker=True, **kwargs)
     if "scale" in wrapper:
         scale = wrapper["scale"]
     elif base in (None, "none"):
         scale = float(np.max(plant.unwrapped.torque_limit))
     else:
         scale = defaults["scale"][mode]
-    env = ResidualAction(plant, base, scale, mode=mode, action_repeat=wrapper.get("action_repeat", 1),
-                         base_kwargs=wrapper.get("base_kwargs"))
+    env = ResidualAction(plant, base, scale, mode=mode, action_repeat=wrapper["action_repeat"],
+                         base_kwargs=wrapper.get("base_kwargs"), target_scale=wrapper.get("target_scale", 0.3),
+                         base_randomization=wrapper.get("base_randomization"),
+                         model_scale=wrapper.get("model_scale", 0.2), model_rate=wrapper.get("model_rate", 1.0))
+    check_episode_steps(residual_id(plant_id), env.episode_steps)
     return TaskFeatures(env, base_state=bool(wrapper.get("base_state", False)))

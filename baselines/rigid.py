@@ -41,5 +41,6 @@ class RigidLimitCycleController(AnalyticController):
         self._last = {"H": h, "v": dec.v}
         return dec.task_torque(self.model.gravity(q), f_x, f_n)
 
-    def _act(self, q: np.ndarray, qdot: np.ndarray, H_d: float) -> np.ndarray:
-        return self.desired_torque(q, qdot, H_d)
+    def _act(self, q: np.ndarray, qdot: np.ndarray, H_d: float, link_torque: np.ndarray | None) -> np.ndarray:
+        tau = self.desired_torque(q, qdot, H_d)
+        return tau if link_torque is None else tau + link_torque

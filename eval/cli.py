@@ -27,6 +27,7 @@ from pathlib import Path
 import gymnasium as gym
 
 from baselines import CONTROLLERS, controller_names
+from baselines.conditions import CONDITIONS, get_condition
 from eval.scenarios import SCENARIOS, Case, Scenario, get_scenario
 from lc_envs.registration import PLANT_IDS, plant_id
 
@@ -48,8 +49,11 @@ def _parser() -> argparse.ArgumentParser:
                    help="an lc-train run directory (repeatable): evaluate its policy beside the controllers")
     p.add_argument("--env-kwargs", default="{}", help="JSON object of keywords for gym.make (with --env)")
     p.add_argument("--controller-kwargs", default="{}", help="JSON object of controller options (with --env)")
+    p.add_argument("--condition", default=None,
+                   help="imperfection condition of every case (with --env or --policy; see --list)")
     p.add_argument("--episodes", type=_positive, default=None, help="episodes per case (seeds S, S+1, ...)")
-    p.add_argument("--seed", type=_nonnegative, default=0, help="first seed, >= 0 (default: 0)")
+    p.add_argument("--seed", type=_nonnegative, default=None,
+                   help="first seed, >= 0 (default: the scenario's, 0 for most)")
     p.add_argument("--out", type=Path, default=None, help="output directory (default runs/<scenario>)")
     p.add_argument("--workers", type=_positive, default=1, help="parallel episodes (local processes or Ray tasks)")
     p.add_argument("--backend", choices=("process", "ray"), default="process", help="where parallel episodes run")
@@ -58,6 +62,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", action="store_true", help="keep the episodes already in DIR and run the rest")
     p.add_argument("--save-trajectories", action="store_true", help="write each episode's time series as .npz")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    p.add_argument("--video", action="store_true",
+                   help="also write a real-time mp4 of each case's first seed to OUT/videos (needs MoviePy)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
 
@@ -95,6 +101,9 @@ def _list() -> str:
         lines += [f"      case {c.name:<26} {c.controller:<12} {c.env_id}" for c in s.cases[:12]]
         if len(s.cases) > 12:
             lines.append(f"      ... {len(s.cases) - 12} more cases")
+    lines.append("Conditions (--condition):")
+    for c in CONDITIONS.values():
+        lines.append(f"  {c.name:<24} {c.description}  [{', '.join(c.plants)}]")
     lines.append("Controllers:")
     for name in sorted(CONTROLLERS):
         envs = [eid for eid in PLANT_IDS if name in controller_names(eid)]
@@ -110,7 +119,12 @@ def _adhoc_scenario(args, parser) -> Scenario:
     env_kwargs = _json_arg(parser, args.env_kwargs, "--env-kwargs")
     env_kwargs.setdefault("initial_state", "random")
     ctrl_kwargs = _json_arg(parser, args.controller_kwargs, "--controller-kwargs")
-    cases = [Case(name, args.env, name, env_kwargs, ctrl_kwargs) for name in args.controller]
+    condition = None if args.condition is None else get_condition(args.condition)
+    if condition is not None and args.env:
+        condition.check_plant(args.env)
+        env_kwargs, ctrl_kwargs = {**env_kwargs, **condition.env_kwargs}, {**ctrl_kwargs, **condition.controller_kwargs}
+    label = None if condition is None else condition.name
+    cases = [Case(name, args.env, name, env_kwargs, ctrl_kwargs, condition=label) for name in args.controller]
     for directory in args.policy:
         from baselines.learned import read_config
 
@@ -118,11 +132,14 @@ def _adhoc_scenario(args, parser) -> Scenario:
         plant = plant_id(config["env_id"])
         if args.env and plant_id(args.env) != plant:
             parser.error(f"--policy {directory} was trained on {plant}, not on --env {args.env}")
-        label = f"{config['algo']}+{config['base']}"
+        policy_kwargs = {**config["env_kwargs"], **env_kwargs}
+        if condition is not None:
+            condition.check_plant(plant)
+            policy_kwargs = condition.residual_env_kwargs(policy_kwargs)
         names = {c.name for c in cases}
         name = directory.name if directory.name not in names else f"{directory.name}-{len(cases)}"
-        cases.append(Case(name, config["env_id"], label, {**config["env_kwargs"], **env_kwargs},
-                          policy_dir=str(directory)))
+        cases.append(Case(name, config["env_id"], f"{config['algo']}+{config['base']}", policy_kwargs,
+                          policy_dir=str(directory), condition=label))
     what = [args.env] if args.env else []
     return Scenario(name="adhoc", description=", ".join(what + [c.name for c in cases]), cases=tuple(cases))
 
@@ -149,15 +166,16 @@ def main(argv: list[str] | None = None) -> int:
         adhoc = args.env or args.policy
         if adhoc and args.scenario:
             parser.error("--policy and --env make their own cases; they do not combine with --scenario")
-        if not adhoc and (args.env_kwargs != "{}" or args.controller_kwargs != "{}"):
-            parser.error("--env-kwargs and --controller-kwargs apply to --env and --policy runs; "
+        if not adhoc and (args.env_kwargs != "{}" or args.controller_kwargs != "{}" or args.condition):
+            parser.error("--env-kwargs, --controller-kwargs and --condition apply to --env and --policy runs; "
                          "a scenario's cases fix their own keywords (lc-eval --list)")
         scenario = _adhoc_scenario(args, parser) if adhoc else get_scenario(args.scenario or "default")
         if adhoc:
             check_cases(scenario.cases)  # bad keywords fail here, before anything is written
         episodes = args.episodes if args.episodes is not None else scenario.episodes
         out_dir = args.out or Path("runs") / scenario.name
-        seeds = list(range(args.seed, args.seed + episodes))
+        first = scenario.first_seed if args.seed is None else args.seed
+        seeds = list(range(first, first + episodes))
         options = RunOptions(workers=args.workers, backend=args.backend, ray_address=args.ray_address,
                              floquet=not args.no_floquet and scenario.floquet,
                              save_trajectories=args.save_trajectories,
@@ -168,6 +186,15 @@ def main(argv: list[str] | None = None) -> int:
             write_run_info(out_dir, scenario, seeds, argv)
         results = run_cases(scenario.cases, seeds, out_dir, options, resume=args.resume)
         text = finish_run(scenario, results, out_dir, plots=not args.no_plots)
+        if args.video:
+            from eval.video import record_video
+
+            for case in scenario.cases:
+                print(f"video: {record_video(case, seeds[0], out_dir / 'videos')}", file=sys.stderr)
+    except ModuleNotFoundError as err:  # the CLI's optional dependencies
+        extra = "rl" if err.name in ("stable_baselines3", "torch") else "eval"
+        print(f"lc-eval: error: {err.name} is not installed; pip install 'lc-envs[{extra}]'", file=sys.stderr)
+        return 2
     except (ValueError, TypeError, gym.error.Error) as err:
         print(f"lc-eval: error: {err}", file=sys.stderr)
         return 2

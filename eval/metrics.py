@@ -57,7 +57,7 @@ METRIC_NAMES = ("energy_rmse", "H_final_mean", "constraint_rmse", "convergence_t
                 "motor_work_pos", "peak_torque", "motor_power_final", "ke_constraint_settle_time", "orbit_error",
                 "period", "amplitude", "floquet_max", "cycle_reached")
 #: the unit of each metric, for table headers
-METRIC_UNITS = {"energy_rmse": "J", "H_final_mean": "J", "constraint_rmse": "x", "convergence_time": "s",
+METRIC_UNITS = {"energy_rmse": "J", "H_final_mean": "J", "constraint_rmse": "m, rad", "convergence_time": "s",
                 "torque_sq_integral": "N² m² s", "motor_work_pos": "J", "peak_torque": "N m", "motor_power_final": "W",
                 "ke_constraint_settle_time": "s", "orbit_error": "rad", "period": "s", "amplitude": "rad",
                 "floquet_max": "–", "cycle_reached": "–"}

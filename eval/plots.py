@@ -37,12 +37,13 @@ def plot_episode(traj: Trajectory, title: str, path: Path) -> Path:
     for i in range(traj.q.shape[1]):
         axes[2].plot(t, traj.q[:, i], label=f"q{i + 1}")
     axes[2].set_ylabel("joint angle [rad]")
-    axes[2].legend(loc="upper right", ncol=min(6, traj.q.shape[1]), fontsize="small")
     for i in range(traj.u.shape[1]):
         axes[3].plot(t, traj.u[:, i], label=f"u{i + 1}")
     axes[3].set_ylabel("torque [N m]")
     axes[3].set_xlabel("time [s]")
-    axes[3].legend(loc="upper right", ncol=min(6, traj.u.shape[1]), fontsize="small")
+    # legends beside the panels, where they hide no curve
+    for ax in axes[2:]:
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small", borderaxespad=0.0)
     fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -51,15 +52,17 @@ def plot_episode(traj: Trajectory, title: str, path: Path) -> Path:
 
 
 def plot_energy_comparison(trajs: Sequence[tuple[str, Trajectory]], path: Path, title: str = "energy") -> Path:
-    """H of several cases in one figure, each with its H_d (dashed)."""
-    fig, axes = plt.subplots(len(trajs), 1, figsize=(8, 2.2 * len(trajs) + 0.8), sharex=True, squeeze=False)
+    """H of several cases in one figure, each with its H_d (dashed); each panel spans its own
+    episode (cases of different lengths share no time axis)."""
+    fig, axes = plt.subplots(len(trajs), 1, figsize=(8, 2.2 * len(trajs) + 0.8), squeeze=False)
     for ax, (name, traj) in zip(axes[:, 0], trajs, strict=True):
         ax.plot(traj.t, traj.H, label="H")
         ax.plot(traj.t, traj.H_d, "k--", label="H_d")
         ax.set_ylabel("H [J]")
+        ax.set_xlabel("time [s]")
+        ax.set_xlim(traj.t[0], traj.t[-1])
         ax.set_title(name, fontsize="medium")
     axes[0, 0].legend(loc="upper right")
-    axes[-1, 0].set_xlabel("time [s]")
     fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(path, dpi=110)

@@ -33,11 +33,11 @@ import gymnasium as gym
 import numpy as np
 from tqdm import tqdm
 
-import lc_envs  # noqa: F401  (registers the environments)
 from eval.metrics import episode_metrics
 from eval.records import EpisodeLog, jsonable, read_episodes
 from eval.scenarios import Case
 from eval.trajectory import Trajectory, rollout
+from lc_envs.registration import make_env
 
 __all__ = ["EpisodeResult", "RunOptions", "case_env", "check_cases", "episode_steps", "make_policy", "run_cases"]
 
@@ -91,7 +91,7 @@ def case_env(env_id: str, env_kwargs: dict[str, Any]) -> gym.Env:
     if key in _envs:
         _envs.move_to_end(key)
         return _envs[key]
-    env = _envs[key] = gym.make(env_id, **env_kwargs)
+    env = _envs[key] = make_env(env_id, **env_kwargs)
     while len(_envs) > _ENV_CACHE_SIZE:
         _envs.popitem(last=False)[1].close()
     return env
@@ -117,6 +117,7 @@ def run_episode(case: Case, seed: int, floquet: dict[str, Any] | None, progress:
     orbits = {float(h): task.reference_orbit(h) for h in {h for _, h in traj.schedule}}
     record = {
         "env": case.env_id, "controller": case.controller, "case": case.name, "seed": seed,
+        "design": case.design, "condition": case.condition,
         "env_kwargs": case.env_kwargs, "controller_kwargs": case.controller_kwargs,
         "steps": traj.steps, "wall_seconds": traj.wall_seconds,
         "metrics": episode_metrics(traj, orbits, floquet),
@@ -136,7 +137,7 @@ def case_floquet(case: Case, seed: int) -> dict[str, Any]:
     if h_d <= 0.0:
         return {"floquet_max": None, "floquet_check": {"reason": "H_d = 0: an equilibrium, no cycle"}}
     kwargs = {**case.env_kwargs, "H_d": h_d, "pushes": None, "obs_noise": 0.0, "episode_seconds": settle + 1e4}
-    env = gym.make(case.env_id, **kwargs)
+    env = make_env(case.env_id, **kwargs)
     try:
         result = closed_loop_floquet(env, make_policy(case, env), settle_seconds=settle, seed=seed)
     finally:
@@ -148,15 +149,12 @@ def case_floquet(case: Case, seed: int) -> dict[str, Any]:
 
 def episode_steps(case: Case) -> int:
     """Control steps of one episode of a case."""
-    env = case_env(case.env_id, case.env_kwargs)
-    try:
-        repeat = env.get_wrapper_attr("action_repeat")
-    except AttributeError:
-        repeat = 1
-    return int(np.ceil(env.unwrapped.config.episode_seconds / (env.unwrapped.control_dt * repeat) - 1e-9))
+    return case_env(case.env_id, case.env_kwargs).get_wrapper_attr("episode_steps")
 
 
 def _episode_task(case: Case, seed: int, floquet: dict[str, Any] | None, save_dir: str | None, progress=None):
+    if progress is None and _progress_queue is not None:  # a worker process: steps go to the main's bar
+        progress = _progress_queue.put
     record, traj = run_episode(case, seed, floquet, progress)
     if save_dir is not None:
         _save_trajectory(Path(save_dir), case.name, seed, traj)
@@ -170,6 +168,16 @@ def _save_trajectory(directory: Path, case: str, seed: int, traj: Trajectory) ->
     path = directory / f"{slug(case)}__seed{seed}.npz"
     np.savez_compressed(path, **traj.arrays(), schedule=np.asarray(traj.schedule, dtype=float))
     return path
+
+
+#: in a worker process: the queue its episodes' step counts go to (see _init_worker)
+_progress_queue = None
+
+
+def _init_worker(parent: int, progress_queue) -> None:
+    global _progress_queue
+    _progress_queue = progress_queue
+    _exit_with_parent(parent)
 
 
 def _exit_with_parent(parent: int) -> None:
@@ -191,6 +199,8 @@ class _Backend:
         self.options = options
         self._pool = None
         self._ray = None
+        #: where worker processes report their steps (None: no live progress from workers)
+        self.progress_queue = None
         if options.backend == "ray":
             try:
                 import ray
@@ -202,8 +212,10 @@ class _Backend:
             self._ray = ray
             self._remote = ray.remote(lambda fn, *args: fn(*args))
         elif options.backend == "process" and options.workers > 1:
-            self._pool = ProcessPoolExecutor(max_workers=options.workers, mp_context=get_context("spawn"),
-                                             initializer=_exit_with_parent, initargs=(os.getpid(),))
+            context = get_context("spawn")
+            self.progress_queue = context.SimpleQueue()
+            self._pool = ProcessPoolExecutor(max_workers=options.workers, mp_context=context,
+                                             initializer=_init_worker, initargs=(os.getpid(), self.progress_queue))
         elif options.backend not in ("process", "serial"):
             raise ValueError(f"backend must be 'serial', 'process' or 'ray', got {options.backend!r}")
 
@@ -230,6 +242,18 @@ class _Backend:
     def close(self):
         if self._pool is not None:
             self._pool.shutdown(cancel_futures=True)
+            self.progress_queue.put(None)  # ends the progress thread
+
+    def follow_progress(self, update: Callable[[int], None]) -> None:
+        """Pass the steps the workers report to ``update``, from a thread, until :meth:`close`."""
+        if self.progress_queue is None:
+            return
+
+        def drain() -> None:
+            while (steps := self.progress_queue.get()) is not None:
+                update(steps)
+
+        threading.Thread(target=drain, daemon=True, name="worker-progress").start()
 
 
 def run_cases(cases: Sequence[Case], seeds: Sequence[int], out_dir: Path, options: RunOptions = RunOptions(),
@@ -265,13 +289,15 @@ def run_cases(cases: Sequence[Case], seeds: Sequence[int], out_dir: Path, option
                 shown = value["floquet_max"]
                 bar.set_postfix_str(f"floquet {case.name}: {shown if shown is None else round(shown, 4)}")
             args = [(c, s, floquet.get(c.name), save_dir) for c, s in todo]
-            step_progress = bar.update if backend.serial else None
-            for (case, seed, _, _), (record, traj) in backend.map_unordered(_episode_task, args, step_progress):
+            live = backend.serial or backend.progress_queue is not None
+            backend.follow_progress(bar.update)
+            for (case, seed, _, _), (record, traj) in backend.map_unordered(_episode_task, args,
+                                                                            bar.update if backend.serial else None):
                 log.append(record)
                 results.append(EpisodeResult(case, seed, record, traj))
                 bar.set_postfix_str(f"{case.name} seed {seed}")
-                if not backend.serial:
-                    bar.update(steps[case.name])
+                # the steps not shown live: all of them (Ray), or those a truncated episode skipped
+                bar.update(steps[case.name] - (record["steps"] if live else 0))
     finally:
         backend.close()
     order = {(c.name, s): i for i, (c, s) in enumerate((c, s) for c in cases for s in seeds)}

@@ -11,6 +11,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+from baselines.conditions import conditions_for
+from eval.designs import ANALYTIC_DESIGNS, LEARNED_DESIGNS, POLICIES, POLICY_DIR
 from eval.expectations import Expectation, Value
 from lc_envs.registration import ELASTIC_ARM, FRICTION_ARM
 
@@ -34,6 +36,10 @@ class Case:
         policy_dir: an ``lc-train`` run directory: the case runs that trained policy (on the
             residual environment ``env_id``) instead of a registry controller.
         grid_value: the (x, y) point of a grid scenario.
+        design: the design the case evaluates (e.g. ``elastic-lc+residual``), in a comparison
+            of designs; recorded in every episode.
+        condition: the imperfection condition (:mod:`baselines.conditions`) it runs under;
+            recorded in every episode.
     """
 
     name: str
@@ -46,6 +52,8 @@ class Case:
     group: str | None = None
     policy_dir: str | None = None
     grid_value: tuple[float, float] | None = None
+    design: str | None = None
+    condition: str | None = None
 
     @property
     def label(self) -> str:
@@ -85,6 +93,8 @@ class Scenario:
     grid: Grid | None = None
     #: compute Floquet multipliers (off for maps of hundreds of cases: their runs decide success)
     floquet: bool = True
+    #: the first seed when the command line gives none (e.g. seeds no training run used)
+    first_seed: int = 0
 
 
 # --- Paper F Sec. IV in simulation ----------------------------------------------------------
@@ -303,16 +313,17 @@ SWEEPS = (
 # --- envelope maps: where each design sustains the cycle ----------------------------------------
 
 #: desired energies of the maps [J]: well below and above each arm's default (0.2 J, 1 J)
-ENVELOPE_H_D = {_F: (0.025, 0.05, 0.1, 0.15, 0.2, 0.3, 0.5, 0.8), _E: (0.1, 0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0)}
+ENVELOPE_H_D = {_F: (0.025, 0.05, 0.1, 0.15, 0.2, 0.3, 0.5, 0.8), _E: (0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 4.0)}
 #: plant friction f_v = f_c on every joint [N m s/rad, N m] (default 0.25)
 ENVELOPE_FRICTION = (0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.4, 0.5)
 #: controller-model mass scales (the plant is nominal): dense near 1, since the constraint
-#: offset of a wrong gravity model grows like |1 − s| and exceeds 1e-3 already at |1 − s| ≈ 0.5 %
-ENVELOPE_MASS = (0.8, 0.9, 0.97, 0.99, 1.0, 1.01, 1.03, 1.1, 1.2)
+#: offset of a wrong gravity model grows like |1 − s| (2.3 mm at 1 %) and the criterion is 1 mm
+ENVELOPE_MASS = (0.8, 0.95, 0.99, 0.997, 1.0, 1.003, 1.01, 1.05, 1.2)
 #: episodes long enough for the decision, no longer: in 15 s FrictionArm episodes every start
 #: that reached the cycle had converged by 6.9 s (final window of a 10 s episode: 8 ... 10 s);
-#: ElasticArm starts converge by 6.3 s at H_d = 0.1 J, earlier above (window 6.4 ... 8 s)
-ENVELOPE_SECONDS = {_F: 10.0, _E: 8.0}
+#: in 8 s ElasticArm episodes every start from H_d = 0.25 J up had converged by 2.3 s (window
+#: of a 5 s episode: 4 ... 5 s; at 0.1 J convergence takes 5 ... 6.3 s, so the map starts at 0.25 J)
+ENVELOPE_SECONDS = {_F: 10.0, _E: 5.0}
 _MAP_RECORD_HZ = 200.0
 
 
@@ -340,9 +351,9 @@ ENVELOPE_FRICTION_MAP = _envelope(
     ENVELOPE_FRICTION, lambda f: ({"viscous_friction": f, "coulomb_friction": f}, {}), "friction f_v = f_c")
 ENVELOPE_ELASTIC_MAP = _envelope(
     "envelope-elastic",
-    "Where Paper E's designs sustain the cycle: ElasticArm, H_d (0.1 ... 4 J) x controller-model mass scale "
+    "Where Paper E's designs sustain the cycle: ElasticArm, H_d (0.25 ... 4 J) x controller-model mass scale "
     "(0.8 ... 1.2, plant nominal), elastic-lc and the cascade with and without feedforward, 3 seeded random starts "
-    "per point, 8 s",
+    "per point, 5 s",
     _E, (("elastic-lc", "elastic-lc", {}), ("cascaded-none", "cascaded", {"feedforward": "none"}),
          ("cascaded-full", "cascaded", {"feedforward": "full"})),
     ENVELOPE_MASS, lambda s: ({}, {"model_mass_scale": s}), "mass scale of the controller's model")
@@ -368,6 +379,39 @@ BASIN = Scenario(
     floquet=False,
 )
 
+# --- the designs compared under imperfections ------------------------------------------------
+
+#: first evaluation seed of the design comparisons: training used its run's seed (0) and the
+#: streams after it, the periodic evaluations during training 10000 + k
+DESIGN_FIRST_SEED = 20_000
+#: the residual environments' episodes (RESIDUAL_DEFAULTS), for every design alike
+_DESIGN_ENV = {"episode_seconds": 10.0, "initial_state": "random"}
+
+
+def _designs(name: str, env_id: str) -> Scenario:
+    cases = []
+    for condition in conditions_for(env_id):
+        for design, controller, options in ANALYTIC_DESIGNS[env_id]:
+            cases.append(Case(f"{design}@{condition.name}", env_id, controller,
+                              {**_DESIGN_ENV, **condition.env_kwargs}, {**options, **condition.controller_kwargs},
+                              group=design, design=design, condition=condition.name))
+        for design, policy in LEARNED_DESIGNS[env_id]:
+            spec = POLICIES[policy]
+            cases.append(Case(f"{design}@{condition.name}", spec.env_id, f"{spec.algo}+{spec.base}",
+                              condition.residual_env_kwargs(spec.env_kwargs), policy_dir=str(POLICY_DIR / policy),
+                              group=design, design=design, condition=condition.name))
+    arm = env_id.split("/")[1].split("-")[0]
+    conditions = ", ".join(c.name for c in conditions_for(env_id))
+    designs = ", ".join([d for d, *_ in ANALYTIC_DESIGNS[env_id]] + [d for d, _ in LEARNED_DESIGNS[env_id]])
+    return Scenario(name=name, description=(
+        f"The designs compared on {arm}: {designs}, under {conditions}; 5 seeded random starts never used in "
+        f"training, 10 s; the learned designs are the shipped policies/ (benchmarks/train_designs.py)"),
+        cases=tuple(cases), episodes=5, first_seed=DESIGN_FIRST_SEED)
+
+
+DESIGNS_ELASTIC = _designs("designs-elastic", _E)
+DESIGNS_FRICTION = _designs("designs-friction", _F)
+
 # --- the quick default run -------------------------------------------------------------------
 
 _QUICK_ELASTIC = {"episode_seconds": 5.0, "initial_state": "random"}
@@ -386,7 +430,8 @@ DEFAULT = Scenario(
 
 SCENARIOS: dict[str, Scenario] = {s.name: s for s in (DEFAULT, ELASTIC_PAPER, CASCADE_VARIANTS, DISCRETIZATION,
                                                       FRICTION_PAPER, FRICTION_BIGPUSH, FRICTION_SWEEP, *SWEEPS,
-                                                      ENVELOPE_FRICTION_MAP, ENVELOPE_ELASTIC_MAP, BASIN)}
+                                                      ENVELOPE_FRICTION_MAP, ENVELOPE_ELASTIC_MAP, BASIN,
+                                                      DESIGNS_ELASTIC, DESIGNS_FRICTION)}
 
 
 def get_scenario(name: str) -> Scenario:

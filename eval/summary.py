@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from eval.metrics import METRIC_NAMES
+from eval.metrics import METRIC_NAMES, METRIC_UNITS
 
 __all__ = ["PHASE_METRICS", "TABLE_METRICS", "evaluate_expectations", "phase_table", "stats", "summarize", "summary_table"]
 
@@ -75,9 +75,16 @@ def fmt(stat: dict[str, Any], ci: bool = True) -> str:
     return text
 
 
+def header(metric: str) -> str:
+    """A metric's column header with its unit, e.g. ``energy_rmse [J]`` (none for pure numbers)."""
+    unit = METRIC_UNITS.get(metric, "–")
+    return metric if unit == "–" else f"{metric} [{unit}]"
+
+
 def summary_table(summary: dict[str, dict[str, Any]], metrics: Sequence[str] = TABLE_METRICS, ci: bool = True) -> str:
     """Markdown table: one row per case, mean ± std [95 % CI] over seeds."""
-    lines = ["| case | controller | episodes | " + " | ".join(metrics) + " |", "|" + "---|" * (3 + len(metrics))]
+    lines = ["| case | controller | episodes | " + " | ".join(map(header, metrics)) + " |",
+             "|" + "---|" * (3 + len(metrics))]
     for case, s in summary.items():
         cells = [fmt(s["metrics"][m], ci) for m in metrics]
         lines.append(f"| {case} | {s['controller']} | {s['episodes']} | " + " | ".join(cells) + " |")
@@ -89,7 +96,7 @@ def phase_table(summary: dict[str, dict[str, Any]], ci: bool = True) -> str:
     rows = [(case, p) for case, s in summary.items() for p in s["phases"]]
     if not any(len(s["phases"]) > 1 for s in summary.values()):
         return ""
-    lines = ["| case | H_d | segment [s] | " + " | ".join(PHASE_METRICS) + " |",
+    lines = ["| case | H_d [J] | segment [s] | " + " | ".join(map(header, PHASE_METRICS)) + " |",
              "|---|---|---|" + "---|" * len(PHASE_METRICS)]
     lines += [f"| {case} | {p['H_d']:g} | {p['start']:g}–{p['stop']:g} | " + " | ".join(fmt(p[m], ci) for m in PHASE_METRICS)
               + " |" for case, p in rows]

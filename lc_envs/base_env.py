@@ -15,6 +15,13 @@ configuration, ``info`` with the reward terms), with these differences:
 - keywords are checked by :class:`EnvConfig`: numbers given as strings or bools, time steps
   below ``MIN_TIMESTEP`` and episodes shorter than one control step raise ``ValueError``; a
   push scheduled after the episode's end warns once;
+- rendering is decoupled from control: ``"human"`` and ``"rgb_array_list"`` take frames at
+  ``RENDER_FPS`` = 50 per simulated second whatever the control period, so that
+  ``gym.make(id, render_mode="rgb_array_list")`` under ``RecordVideo`` writes a real-time
+  video; ``"rgb_array"`` and ``"depth_array"`` render one frame per ``render()`` call
+  (``render_fps`` is then the control rate). Each MJCF has a fixed camera ``"side"`` (the
+  default) and a tracking camera ``"track"``; ``camera_name=None`` gives the free camera.
+  ``"human"`` is always offered; without a display it warns once and shows nothing;
 - ``reset(options=...)`` takes a dict with an ``"initial_state"`` name or explicit plant state
   parts under the observation's slice names (e.g. ``{"q": ..., "qdot": ...}``); joint speeds
   above ``max_joint_velocity`` are rejected, since such a state would end the episode at once.
@@ -24,11 +31,13 @@ from __future__ import annotations
 
 import collections
 import dataclasses
+import functools
 import math
 import warnings
 from abc import abstractmethod
 from importlib import resources
 from typing import Any, ClassVar
+from xml.etree import ElementTree
 
 import mujoco
 import numpy as np
@@ -39,11 +48,20 @@ from lc_envs import HAS_DISPLAY
 from lc_envs.dynamics import RigidBodyModel
 from lc_envs.mujoco_compat import divergence_warning
 from lc_envs.pushes import PushSchedule
+from lc_envs.registration import check_episode_steps
 from lc_envs.schedule import EnergySchedule
 from lc_envs.tasks import LimitCycleTask
 from lc_envs.validation import as_integer, as_scalar, as_vector, check_keys
 
-__all__ = ["INITIAL_STATES", "MIN_TIMESTEP", "EnvConfig", "LimitCycleEnv"]
+__all__ = ["INITIAL_STATES", "MIN_TIMESTEP", "RENDER_FPS", "EnvConfig", "LimitCycleEnv"]
+
+#: frames per simulated second of the "human" and "rgb_array_list" render modes
+RENDER_FPS = 50
+_PACED_MODES = ("human", "rgb_array_list")
+
+# RecordVideo asks for a frame after every step; an "rgb_array_list" env answers with the
+# frames due since the last call, usually none, which Gymnasium reports as a lost frame
+warnings.filterwarnings("ignore", message=r".*Trying to capture render frame but 'env.render\(\)' has just been called")
 
 INITIAL_STATES = ("paper", "equilibrium", "random")
 #: the smallest control or physics time step accepted [s]
@@ -119,27 +137,30 @@ class EnvConfig:
 class LimitCycleEnv(MujocoEnv):
     """Base class; subclasses define the plant, the task and the observation layout."""
 
-    # "human" needs a window; without a display it is not offered (and env checkers skip it)
-    metadata: ClassVar[dict[str, Any]] = {
-        "render_modes": (["human"] if HAS_DISPLAY else []) + ["rgb_array", "depth_array"]
-    }
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array", "depth_array", "rgb_array_list"]}
     env_id: ClassVar[str]
     xml_file: ClassVar[str]
     config_class: ClassVar[type[EnvConfig]]
     #: names of the link joints in the MJCF file, in order
     link_joints: ClassVar[tuple[str, ...]]
+    #: the free camera's pose (``camera_name=None``)
     default_camera_config: ClassVar[dict[str, Any]] = {}
 
-    def __init__(self, render_mode: str | None = None, width: int = 480, height: int = 480, **kwargs: Any):
+    def __init__(self, render_mode: str | None = None, width: int = 480, height: int = 480,
+                 camera_name: str | None = "side", **kwargs: Any):
         self.config = self.config_class.from_kwargs(self.env_id, kwargs)
         self.xml_path = str(resources.files("lc_envs") / "assets" / self.xml_file)
         self._physics_dt = self.config.physics_dt  # None until the MJCF default is read
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
+        self.width, self.height = as_integer(width, "width", low=1), as_integer(height, "height", low=1)
+        cameras = _camera_names(self.xml_path)
+        if camera_name is not None and camera_name not in cameras:
+            raise ValueError(f"camera_name must be one of {cameras} or None (the free camera), got {camera_name!r}")
         # frame_skip is fixed once the model (and its default timestep) is loaded
         MujocoEnv.__init__(
-            self, self.xml_path, 1, None, render_mode=render_mode, width=width, height=height,
-            default_camera_config=self.default_camera_config,
+            self, self.xml_path, 1, None, render_mode=render_mode, width=self.width, height=self.height,
+            camera_name=camera_name, default_camera_config=self.default_camera_config,
         )
         ratio = self.config.control_dt / self.model.opt.timestep
         self.frame_skip = int(round(ratio))
@@ -149,7 +170,14 @@ class LimitCycleEnv(MujocoEnv):
                 f"({self.model.opt.timestep} s)"
             )
         self._dt = self.model.opt.timestep * self.frame_skip
-        self.metadata = {**type(self).metadata, "render_fps": int(round(1.0 / self._dt))}
+        # the step at which the episode ends (see step: t >= episode_seconds - dt / 2)
+        self.episode_steps = max(1, math.ceil(self.config.episode_seconds / self._dt - 0.5))
+        check_episode_steps(self.env_id, self.episode_steps)
+        fps = RENDER_FPS if render_mode in _PACED_MODES else int(round(1.0 / self._dt))
+        self.metadata = {**type(self).metadata, "render_fps": fps}
+        self._frames: list[np.ndarray] = []
+        self._next_frame_time = 0.0
+        self._warned_headless = False
 
         self.link_dofs = np.array([self.model.joint(j).dofadr[0] for j in self.link_joints])
         self.link_qpos = np.array([self.model.joint(j).qposadr[0] for j in self.link_joints])
@@ -277,8 +305,9 @@ class LimitCycleEnv(MujocoEnv):
         obs = self._get_obs(h_d)
         self._last_obs = obs
         info = self._task_info(np.zeros(self.model.nu), h_d)
-        if self.render_mode == "human":
-            self.render()
+        self._frames = []
+        self._next_frame_time = 0.0
+        self._take_frame_if_due()
         return obs, info
 
     def pending_actions(self) -> list[np.ndarray]:
@@ -337,9 +366,31 @@ class LimitCycleEnv(MujocoEnv):
         if truncated:
             self._needs_reset = True
             info["truncation_reason"] = "time_limit"
-        if self.render_mode == "human":
-            self.render()
+        self._take_frame_if_due()
         return obs, reward, False, truncated, info
+
+    def render(self):
+        """The current frame (``"rgb_array"``, ``"depth_array"``), the frames taken since the
+        last call (``"rgb_array_list"``), or a viewer update (``"human"``)."""
+        if self.render_mode == "rgb_array_list":
+            frames, self._frames = self._frames, []
+            return frames
+        if self.render_mode == "human" and not HAS_DISPLAY:
+            if not self._warned_headless:
+                warnings.warn("render_mode='human' needs a display; none was found, so nothing is shown", stacklevel=2)
+                self._warned_headless = True
+            return None
+        return self.mujoco_renderer.render(self.render_mode)
+
+    def _take_frame_if_due(self) -> None:
+        # paced modes: one frame per 1/RENDER_FPS of simulated time, whatever the control period
+        if self.render_mode not in _PACED_MODES or self.data.time < self._next_frame_time - 1e-9:
+            return
+        self._next_frame_time += 1.0 / RENDER_FPS
+        if self.render_mode == "rgb_array_list":
+            self._frames.append(self.mujoco_renderer.render("rgb_array"))
+        else:
+            self.render()
 
     def _check_action(self, action) -> np.ndarray:
         try:
@@ -422,3 +473,9 @@ def _as_slice(index: np.ndarray) -> slice | np.ndarray:
     if len(index) and np.array_equal(index, np.arange(index[0], index[0] + len(index))):
         return slice(int(index[0]), int(index[0]) + len(index))
     return index
+
+
+@functools.cache
+def _camera_names(xml_path: str) -> tuple[str, ...]:
+    """The named cameras of an MJCF file."""
+    return tuple(c.get("name") for c in ElementTree.parse(xml_path).iter("camera") if c.get("name"))

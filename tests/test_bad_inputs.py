@@ -197,6 +197,8 @@ def test_a_controller_meets_the_environment_it_was_built_for():
     ({"base": "none", "base_kwargs": {"K_H": 1.0}}, ValueError, "base_kwargs"),
     ({"base_kwargs": {"K_q": 1.0}}, TypeError, "K_q"),
     ({"bogus": 1}, TypeError, "unknown keyword"),
+    ({"mode": "model", "model_rate": 0.0}, ValueError, "model_rate"),
+    ({"mode": "model", "model_scale": 1.0}, ValueError, "model_scale"),
 ])
 def test_residual_env(kwargs, error, match):
     with pytest.raises(error, match=match):

@@ -29,10 +29,10 @@ def _states(env, policy_action, steps):
 
 
 @pytest.mark.parametrize("rid", RESIDUAL_IDS)
-@pytest.mark.parametrize("mode", ["torque", "nullspace"])
+@pytest.mark.parametrize("mode", ["torque", "nullspace", "link", "link_target", "model"])
 def test_zero_residual_reproduces_the_base_bit_for_bit(rid, mode):
     plant_id = rid.replace("Residual-v0", "-v0")
-    residual = gym.make(rid, mode=mode, initial_state="random")
+    residual = gym.make(rid, mode=mode, action_repeat=1)
     residual.reset(seed=5)
     zero = np.zeros(residual.action_space.shape, dtype=np.float32)
     with_residual = _states(residual, lambda: zero, 200)
@@ -76,9 +76,9 @@ def test_nullspace_residual_acts_along_the_submanifold_only():
 
 
 def test_action_repeat_holds_the_residual_and_sums_rewards():
-    kwargs = {"episode_seconds": 1.0}
+    kwargs = {"episode_seconds": 1.0, "mode": "torque"}
     repeated = gym.make("lc_envs/FrictionArmResidual-v0", action_repeat=5, **kwargs)
-    single = gym.make("lc_envs/FrictionArmResidual-v0", **kwargs)
+    single = gym.make("lc_envs/FrictionArmResidual-v0", action_repeat=1, **kwargs)
     repeated.reset(seed=1)
     single.reset(seed=1)
     a = np.full(6, 0.3, dtype=np.float32)
@@ -104,6 +104,108 @@ def test_task_features_in_the_observation():
     assert obs[slices["v"]][0] == info["v"]
     assert slices["base_state"].stop - slices["base_state"].start == 5 + 5 + 12  # s_d, σ, π̂ of friction-lc
     assert obs.shape == env.observation_space.shape
+    # the base's own energy error: its model's energy of the state, minus H_d
+    base = env.get_wrapper_attr("base")
+    plant = env.unwrapped
+    q, qdot = obs[slices["q"]], obs[slices["qdot"]]
+    h_model = base.task.terms(q, qdot)[0]
+    assert obs[slices["H_tilde_base"]][0] == pytest.approx(h_model - plant.task.schedule(0.0))
+    # with the exact model the two energy errors agree; with masses +20 % they do not
+    assert obs[slices["H_tilde_base"]][0] == pytest.approx(info["H_tilde"], abs=1e-9)
+    wrong = gym.make("lc_envs/FrictionArmResidual-v0", base_kwargs={"model_mass_scale": 1.2})
+    wrong.reset(seed=1)
+    gaps = []
+    for _ in range(300):  # 3 s of oscillation: the masses scale its kinetic energy
+        obs, _, _, _, info = wrong.step(np.zeros(wrong.action_space.shape, dtype=np.float32))
+        gaps.append(obs[slices["H_tilde_base"]][0] - info["H_tilde"])
+    assert max(np.abs(gaps)) > 0.02
+
+
+def test_the_residual_ids_are_sized_for_learning():
+    """1000 agent steps of 10 ms from random starts, as spec.max_episode_steps says."""
+    for rid in RESIDUAL_IDS:
+        env = gym.make(rid)
+        assert env.spec.max_episode_steps == 1000 == env.get_wrapper_attr("episode_steps")
+        obs, _ = env.reset(seed=0)
+        steps, done = 0, False
+        while not done:
+            _, _, terminated, truncated, info = env.step(np.zeros(env.action_space.shape, dtype=np.float32))
+            steps, done = steps + 1, terminated or truncated
+        assert steps == 1000 and info["time"] == pytest.approx(10.0)
+        assert info["truncation_reason"] == "time_limit"
+
+
+def test_link_residual_passes_through_the_elastic_torque_loop():
+    """E(15b) with a constant residual r: added to τ_d, the loop makes the spring torque follow
+    τ_des + r (τ̃ → 0, the whole of r arrives); added at the motors, r is a disturbance of
+    τ̃̈ + D_τ τ̃̇ + K_τ τ̃ = K B⁻¹ r, and only τ̃ = K r / (B K_τ) of it arrives."""
+    r = np.array([0.0, 2.0, 0.0])
+    arrived = {}
+    for mode in ("link", "torque"):
+        env = gym.make("lc_envs/ElasticArmResidual-v0", mode=mode, scale=2.0, action_repeat=1)
+        env.reset(seed=0)
+        for _ in range(400):  # 0.4 s: the loop's poles (−32 ± 24j 1/s) have settled
+            env.step((r / 2.0).astype(np.float32))
+        base = env.get_wrapper_attr("base")
+        # τ̃ = τ_s − τ_des of the base's last tick (τ_des with r in link mode, without in torque mode)
+        tau_tilde = base.diagnostics()["tau_tilde"]
+        arrived[mode] = tau_tilde if mode == "torque" else r + tau_tilde
+    plant = env.unwrapped
+    gains = base.gains
+    np.testing.assert_allclose(arrived["link"], r, atol=0.05 * 2.0)
+    np.testing.assert_allclose(arrived["torque"], plant.stiffness * r / (plant.motor_inertia * gains.K_tau), atol=0.05)
+
+
+def _drive_correction(env, target: float) -> float:
+    """The rate that moves the model correction w to ``target`` within one agent step, clipped to [-1, 1]."""
+    dw = env.get_wrapper_attr("_dw")
+    return float(np.clip((target - env.get_wrapper_attr("model_correction")) / dw, -1.0, 1.0))
+
+
+def test_model_residual_removes_a_model_error():
+    """The exact correction in the residual's own terms: with masses +20 % friction-lc regulates its
+    model's energy; w = (1/1.2 - 1)/0.2 puts the base's model at s (1 + 0.2 w) = 1 and restores the
+    exact law, w = 0 keeps the error."""
+    errors = {}
+    for label, target, base_kwargs in (("wrong model", 0.0, {"model_mass_scale": 1.2}),
+                                       ("model residual", (1 / 1.2 - 1) / 0.2, {"model_mass_scale": 1.2}),
+                                       ("exact model", 0.0, {})):
+        env = gym.make("lc_envs/FrictionArmResidual-v0", mode="model", base_kwargs=base_kwargs)
+        env.reset(seed=1)
+        h = []
+        for _ in range(1000):
+            obs, _, _, _, info = env.step(np.array([_drive_correction(env, target)], dtype=np.float32))
+            h.append(info["H_tilde"])
+        assert obs[env.get_wrapper_attr("obs_slices")["model_correction"]][0] == pytest.approx(target)
+        errors[label] = float(np.sqrt(np.mean(np.square(h[-200:]))))
+    assert errors["wrong model"] > 0.02
+    assert errors["model residual"] < errors["wrong model"] / 10
+    assert errors["model residual"] == pytest.approx(errors["exact model"], rel=0.2)
+
+
+def test_model_correction_integrates_the_rate_and_travels_with_the_base_state():
+    env = gym.make("lc_envs/ElasticArmResidual-v0", mode="model", model_rate=0.5)
+    env.reset(seed=0)
+    for _ in range(30):
+        env.step(np.array([1.0], dtype=np.float32))
+    # 30 agent steps of 10 ticks of 1 ms at 0.5 /s
+    assert env.get_wrapper_attr("model_correction") == pytest.approx(30 * 10 * 1e-3 * 0.5)
+    for _ in range(400):
+        env.step(np.array([1.0], dtype=np.float32))
+    assert env.get_wrapper_attr("model_correction") == 1.0  # clipped to [-1, 1]
+    state = env.get_wrapper_attr("base_state_dict")()
+    env.reset(seed=0)
+    assert env.get_wrapper_attr("model_correction") == 0.0
+    env.reset(seed=0, options={"base_state": state})
+    assert env.get_wrapper_attr("model_correction") == 1.0
+
+
+def test_base_randomization_is_seeded_and_rebuilds_the_base():
+    env = gym.make("lc_envs/FrictionArmResidual-v0", base_randomization={"model_mass_scale": [0.9, 1.1]})
+    drawn = [env.reset(seed=s)[1]["base_kwargs"]["model_mass_scale"] for s in (3, 4, 3)]
+    assert drawn[0] == drawn[2] != drawn[1] and all(0.9 <= s <= 1.1 for s in drawn)
+    env.reset(seed=3)
+    assert np.all(env.get_wrapper_attr("base").gains.model_mass_scale == drawn[0])
 
 
 def test_wrapper_validation():
@@ -138,7 +240,8 @@ def test_tiny_training_run_through_the_cli_then_lc_eval(tmp_path):
     proc = subprocess.run(
         [sys.executable, "-m", "train.cli", "--env", "lc_envs/FrictionArmResidual-v0", "--algo", "sac",
          "--timesteps", "300", "--seed", "0", "--out", str(run), "--env-kwargs", '{"episode_seconds": 0.2}',
-         "--hyperparams", str(_write(tmp_path / "hp.json", {"learning_starts": 100, "batch_size": 32})), "--quiet"],
+         "--hyperparams", str(_write(tmp_path / "hp.json", {"learning_starts": 100, "batch_size": 32, "eval_freq": 100,
+                                                            "eval_episodes": 1})), "--quiet"],
         capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr
     config = json.loads((run / "config.json").read_text())
@@ -147,7 +250,19 @@ def test_tiny_training_run_through_the_cli_then_lc_eval(tmp_path):
     assert "stable-baselines3" in config["versions"]
     model = SAC.load(run / "model.zip")
     assert model.num_timesteps == 300
-    assert (run / "best_model.zip").exists() and (run / "evaluations.jsonl").read_text().strip()
+    assert (run / "best_model.zip").exists()
+    evaluations = [json.loads(line) for line in (run / "evaluations.jsonl").read_text().splitlines()]
+    assert [e["timesteps"] for e in evaluations] == [100, 200, 300]
+    # TensorBoard has the orbit metrics at the steps the evaluations ran
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    (events,) = (run / "tb").rglob("events.out.tfevents.*")
+    acc = EventAccumulator(str(events))
+    acc.Reload()
+    for tag, key in (("eval/energy_rmse", "energy_rmse"), ("eval/orbit_error", "orbit_error")):
+        scalars = acc.Scalars(tag)
+        assert [s.step for s in scalars] == [100, 200, 300]
+        assert [s.value for s in scalars] == pytest.approx([e[key] for e in evaluations], rel=1e-6)
     out = tmp_path / "eval"
     proc = subprocess.run([sys.executable, "-m", "eval.cli", "--policy", str(run), "--episodes", "1", "--out",
                            str(out), "--quiet"], capture_output=True, text=True, timeout=600)

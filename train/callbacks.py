@@ -105,4 +105,6 @@ class OrbitEvalCallback(BaseCallback):
         if orbit < self.best:
             self.best = orbit
             self.model.save(self.out_dir / "best_model.zip")
+            if self.normalizer is not None:  # the statistics the best model was evaluated with
+                self.normalizer.save(self.out_dir / "best_vecnormalize.pkl")
         return entry

@@ -38,6 +38,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, required=True, help="run directory")
     p.add_argument("--env-kwargs", default="{}", help="JSON object of plant and wrapper keywords")
     p.add_argument("--hyperparams", type=Path, default=None, help="JSON or YAML file of hyperparameters")
+    p.add_argument("--condition", default=None,
+                   help="train under an imperfection condition (lc-eval --list shows them; default: nominal)")
     p.add_argument("--n-envs", type=int, default=1, help="parallel training environments (default: 1)")
     p.add_argument("--resume", action="store_true", help="extend the run in --out to --timesteps")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -77,12 +79,21 @@ def main(argv: list[str] | None = None) -> int:
     if args.base is not None:
         env_kwargs["base"] = args.base
     try:
+        if args.condition is not None:
+            from baselines.conditions import get_condition
+
+            condition = get_condition(args.condition)
+            condition.check_plant(args.env)
+            env_kwargs = condition.residual_env_kwargs(env_kwargs)
         from train.config import TrainConfig
         from train.run import train
 
         config = TrainConfig(args.env, args.timesteps, args.algo, args.seed, env_kwargs, _hyperparams(args.hyperparams),
                              args.n_envs)
         model = train(config, args.out, args.resume, show_progress=not args.quiet)
+    except ModuleNotFoundError as err:  # the CLI's optional dependencies
+        print(f"lc-train: error: {err.name} is not installed; pip install 'lc-envs[rl]'", file=sys.stderr)
+        return 2
     except (ValueError, TypeError, OSError) as err:
         print(f"lc-train: error: {err}", file=sys.stderr)
         return 2

@@ -1,9 +1,10 @@
 """What a training run is made of, validated once: :class:`TrainConfig`.
 
 The hyperparameters are SB3 constructor arguments (over :data:`DEFAULT_HYPERPARAMS` of the
-algorithm) plus three keys of the run itself (:data:`RUN_KEYS`): ``normalize``
-(observation normalization with ``VecNormalize``), ``eval_freq`` (environment steps between
-evaluations) and ``eval_episodes``.
+algorithm) plus keys of the run itself (:data:`RUN_KEYS`): ``normalize`` (observation
+normalization with ``VecNormalize``), ``eval_freq`` (environment steps between evaluations),
+``eval_episodes`` and ``action_noise`` (the standard deviation of Gaussian exploration noise
+on the actions in [−1, 1], for SAC and TD3: a residual should explore near zero).
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ DEFAULT_HYPERPARAMS: dict[str, dict[str, Any]] = {
     "ppo": {"policy": "MlpPolicy", "learning_rate": 3e-4, "n_steps": 2048, "batch_size": 64, "gamma": 0.99},
 }
 #: keys of the hyperparameters that are not SB3 constructor arguments
-RUN_KEYS = ("normalize", "eval_freq", "eval_episodes")
+RUN_KEYS = ("normalize", "eval_freq", "eval_episodes", "action_noise")
 
 
 @dataclass(frozen=True)
@@ -68,6 +69,12 @@ class TrainConfig:
             raise ValueError(f"seed must be an integer >= 0, got {self.seed!r}")
         if not isinstance(self.env_kwargs, dict) or not isinstance(self.hyperparams, dict):
             raise ValueError("env_kwargs and hyperparams must be mappings")
+        noise = self.hyperparams.get("action_noise")
+        if noise is not None:
+            if self.algo == "ppo":
+                raise ValueError("action_noise applies to sac and td3 (PPO explores through its own policy)")
+            if isinstance(noise, bool) or not isinstance(noise, (int, float)) or not 0.0 < noise <= 1.0:
+                raise ValueError(f"action_noise must be a standard deviation in (0, 1], got {noise!r}")
 
     @property
     def base(self) -> str:
@@ -87,6 +94,12 @@ class TrainConfig:
     @property
     def eval_freq(self) -> int:
         return int(self.hyperparams.get("eval_freq", max(1_000, self.timesteps // 10)))
+
+    @property
+    def action_noise(self) -> float | None:
+        """Standard deviation of Gaussian exploration noise on the actions in [−1, 1] (SAC, TD3)."""
+        value = self.hyperparams.get("action_noise")
+        return None if value is None else float(value)
 
     @property
     def eval_episodes(self) -> int:

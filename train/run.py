@@ -20,19 +20,20 @@ the same configuration to more timesteps; it never shortens one.
 
 from __future__ import annotations
 
+import functools
 import json
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.callbacks import CallbackList
 from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
-import lc_envs  # noqa: F401  (registers the environments)
 from baselines.learned import algorithm_class
 from eval.records import versions
+from lc_envs.registration import make_env
 from train.callbacks import OrbitEvalCallback, ProgressBar
 from train.config import TrainConfig
 
@@ -73,7 +74,7 @@ def train(config: TrainConfig, out_dir: Path, resume: bool = False, show_progres
             would change the run or not extend it.
     """
     out_dir = Path(out_dir)
-    gym.make(config.env_id, **config.env_kwargs).close()  # fail early on bad keywords
+    make_env(config.env_id, **config.env_kwargs).close()  # fail early on bad keywords
     cls = algorithm_class(config.algo)
     if resume:
         _check_resume(config, out_dir)
@@ -94,7 +95,8 @@ def train(config: TrainConfig, out_dir: Path, resume: bool = False, show_progres
 
     vec_cls = SubprocVecEnv if config.n_envs > 1 else DummyVecEnv
     vec_kwargs = {"start_method": "spawn"} if config.n_envs > 1 else None
-    venv = make_vec_env(config.env_id, n_envs=config.n_envs, seed=config.seed, env_kwargs=config.env_kwargs,
+    venv = make_vec_env(functools.partial(make_env, config.env_id), n_envs=config.n_envs, seed=config.seed,
+                        env_kwargs=config.env_kwargs,
                         vec_env_cls=vec_cls, vec_env_kwargs=vec_kwargs)
     normalizer = None
     if config.normalize:
@@ -109,11 +111,16 @@ def train(config: TrainConfig, out_dir: Path, resume: bool = False, show_progres
             model.load_replay_buffer(out_dir / "replay_buffer.pkl")
         remaining = config.timesteps - model.num_timesteps
     else:
-        model = cls(env=venv, seed=config.seed, device="cpu", tensorboard_log=tb, verbose=0, **config.sb3_kwargs)
+        noise = {}
+        if config.action_noise is not None:
+            n = venv.action_space.shape[0]
+            noise = {"action_noise": NormalActionNoise(np.zeros(n), np.full(n, config.action_noise))}
+        model = cls(env=venv, seed=config.seed, device="cpu", tensorboard_log=tb, verbose=0, **noise,
+                    **config.sb3_kwargs)
         remaining = config.timesteps
     callbacks = CallbackList([
         ProgressBar(config.timesteps, show_progress),
-        OrbitEvalCallback(lambda: gym.make(config.env_id, **config.env_kwargs), out_dir, config.eval_freq,
+        OrbitEvalCallback(lambda: make_env(config.env_id, **config.env_kwargs), out_dir, config.eval_freq,
                           config.eval_episodes, normalizer, best=_best_so_far(out_dir) if resume else np.inf),
     ])
     try:

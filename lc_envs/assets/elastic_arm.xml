@@ -29,6 +29,8 @@
 
   <visual>
     <global offwidth="640" offheight="480"/>
+    <!-- software (EGL/OSMesa) rendering: small shadow maps, no multisampling -->
+    <quality shadowsize="1024" offsamples="0"/>
     <headlight ambient="0.35 0.35 0.35" diffuse="0.5 0.5 0.5"/>
   </visual>
 
@@ -46,6 +48,7 @@
   <worldbody>
     <light name="key" pos="0.5 -2 2.5" dir="-0.2 1 -1" diffuse="0.8 0.8 0.8"/>
     <camera name="side" pos="0 -2.6 0.6" xyaxes="1 0 0 0 0 1"/>
+    <camera name="track" mode="targetbody" target="link3" pos="1.5 -2.2 1.3"/>
 
     <body name="link1" pos="0 0 0">
       <joint name="q1"/>

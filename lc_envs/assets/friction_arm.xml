@@ -29,6 +29,8 @@
 
   <visual>
     <global offwidth="640" offheight="480"/>
+    <!-- software (EGL/OSMesa) rendering: small shadow maps, no multisampling -->
+    <quality shadowsize="1024" offsamples="0"/>
     <headlight ambient="0.35 0.35 0.35" diffuse="0.5 0.5 0.5"/>
   </visual>
 
@@ -74,6 +76,8 @@
     </body>
 
     <light name="key" pos="1.5 -1.5 2.5" dir="-1 1 -1" diffuse="0.8 0.8 0.8"/>
+    <camera name="side" pos="0.1 -2.4 1.0" xyaxes="1 0 0 0 0 1"/>
+    <camera name="track" mode="targetbody" target="forearm" pos="1.3 -1.7 1.5"/>
     <geom name="floor" type="plane" size="2 2 0.05" rgba="0.92 0.92 0.92 1"/>
     <geom name="torso" type="box" pos="0 0 1.05" size="0.1 0.15 0.3" rgba="0.8 0.8 0.82 1"/>
     <geom name="head" type="sphere" pos="0 0 1.5" size="0.1" rgba="0.8 0.8 0.82 1"/>

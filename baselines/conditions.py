@@ -1,0 +1,98 @@
+"""Imperfection conditions: named sets of plant and controller options under which the designs
+are compared (``lc-eval --condition``, ``lc-train --condition``, the ``designs-*`` scenarios).
+
+Each condition is a change from the nominal set-up of one or both arms:
+
+- ``nominal``: the plant and the controllers' models as shipped;
+- ``model-mass-10%``, ``model-mass+10%`` (ElasticArm), ``model-mass+20%`` (FrictionArm):
+  every link mass and inertia of the controller's model scaled by 0.9, 1.1 or 1.2, the
+  plant nominal (a residual's base gets the same model);
+- ``delay-3``: the motors apply the command of three control periods earlier (3 ms);
+- ``obs-noise``: Gaussian noise of standard deviation 0.002 (rad, rad/s) on every measured
+  joint angle and velocity;
+- ``friction-x2`` (FrictionArm): plant friction twice the default (f_v = f_c = 0.5 on every
+  joint), which no controller is told; the adaptive law has to learn it;
+- ``low-energy`` (FrictionArm): H_d = 0.05 J, a quarter of the default, where the arm moves
+  slowly and sticks often, so the adaptive law can stall before it has learned.
+
+A condition's controller options go to the analytic controller of a case, or to the base of
+a residual policy (``base_kwargs``); its plant options go to the environment.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from lc_envs.registration import ELASTIC_ARM, FRICTION_ARM, plant_id
+
+__all__ = ["CONDITIONS", "Condition", "conditions_for", "get_condition"]
+
+
+@dataclass(frozen=True)
+class Condition:
+    """A named imperfection.
+
+    Attributes:
+        name: the condition's name (the ``condition`` field of the episode records).
+        description: one line for tables and ``--help``.
+        plants: the plant ids it applies to.
+        env_kwargs: plant keywords.
+        controller_kwargs: options of the analytic controller (or of a residual's base).
+    """
+
+    name: str
+    description: str
+    plants: tuple[str, ...]
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+    controller_kwargs: dict[str, Any] = field(default_factory=dict)
+
+    def residual_env_kwargs(self, env_kwargs: dict[str, Any]) -> dict[str, Any]:
+        """A residual environment's keywords under this condition: the plant keywords updated,
+        the base's options updated (none for a run from scratch, which has no model), and no
+        base randomization: the condition fixes the base."""
+        out = {k: v for k, v in env_kwargs.items() if k != "base_randomization"}
+        out.update(self.env_kwargs)
+        if self.controller_kwargs and out.get("base") != "none":
+            out["base_kwargs"] = {**out.get("base_kwargs", {}), **self.controller_kwargs}
+        return out
+
+    def check_plant(self, env_id: str) -> None:
+        """Raise ValueError if the condition does not apply to ``env_id``'s plant."""
+        if plant_id(env_id) not in self.plants:
+            raise ValueError(f"condition {self.name!r} applies to {', '.join(self.plants)}, not to {env_id}")
+
+
+_BOTH = (ELASTIC_ARM, FRICTION_ARM)
+CONDITIONS: dict[str, Condition] = {c.name: c for c in (
+    Condition("nominal", "the plant and the controllers' models as shipped", _BOTH),
+    Condition("model-mass-10%", "controller model: link masses and inertias x 0.9", (ELASTIC_ARM,),
+              controller_kwargs={"model_mass_scale": 0.9}),
+    Condition("model-mass+10%", "controller model: link masses and inertias x 1.1", (ELASTIC_ARM,),
+              controller_kwargs={"model_mass_scale": 1.1}),
+    Condition("model-mass+20%", "controller model: link masses and inertias x 1.2", (FRICTION_ARM,),
+              controller_kwargs={"model_mass_scale": 1.2}),
+    Condition("delay-3", "actuation delay of 3 control periods (3 ms)", _BOTH, env_kwargs={"action_delay": 3}),
+    Condition("obs-noise", "measurement noise, std 0.002 rad and rad/s", _BOTH, env_kwargs={"obs_noise": 0.002}),
+    Condition("friction-x2", "plant friction f_v = f_c = 0.5 (twice the default), unknown to the controllers",
+              (FRICTION_ARM,), env_kwargs={"viscous_friction": 0.5, "coulomb_friction": 0.5}),
+    Condition("low-energy", "H_d = 0.05 J (a quarter of the default): slow motion, frequent sticking",
+              (FRICTION_ARM,), env_kwargs={"H_d": 0.05}),
+)}
+
+
+def get_condition(name: str) -> Condition:
+    """The condition of a name.
+
+    Raises:
+        ValueError: for an unknown name (the message lists the known ones).
+    """
+    if not isinstance(name, str) or name not in CONDITIONS:
+        raise ValueError(f"unknown condition {name!r}; known: {', '.join(CONDITIONS)}")
+    return CONDITIONS[name]
+
+
+def conditions_for(env_id: str) -> tuple[Condition, ...]:
+    """The conditions that apply to ``env_id``'s plant, nominal first."""
+    pid = plant_id(env_id)
+    return tuple(c for c in CONDITIONS.values() if pid in c.plants)

@@ -1,0 +1,121 @@
+"""The designs compared in ``designs-elastic`` and ``designs-friction``, and the trained
+policies they use.
+
+A design is an analytic controller with its options, or a policy trained with ``lc-train``
+and shipped in ``policies/<name>`` (:data:`POLICIES`: how each was trained; the command
+``python benchmarks/train_designs.py`` retrains them all from their seeds).
+
+Why the residuals look as they do (docs/designs.md has the evidence):
+
+- residuals on a base with a mass error, mode ``model``: a uniform error in the link masses
+  and inertias is an error in every model-dependent term of the base at once: its gravity and
+  inertia terms (which offset the constraint) and the energy it regulates (its model's, not
+  the plant's). Exact corrections computed from the true model show both matter: a gravity
+  correction alone cuts the energy error of elastic-lc under ±10 % mass error only 2.8×, a
+  shifted energy target alone does not help friction-lc at all, the exact model does
+  everything. So the residual's one action moves the base's model masses, and it sets their
+  rate (an adaptation law the policy learns), because the error is a constant of the episode
+  that no single observation reveals while its effects are visible: the plant's energy error
+  H̃ beside the base's own H̃_base, the constraint offset x. A nullspace-only residual could
+  not remove the constraint offset at all; a torque residual in the 3-5 N m range of the
+  exact corrections learned worse than the base in pilot runs (link and target modes, SAC and
+  TD3, 100,000 steps).
+- scale: model_scale covers the masses evaluated (0.9-1.1 on ElasticArm with ±15 %, 1.2 on
+  FrictionArm with ±20 %), model_rate 1/s lets w cross its range in about a second, slower
+  than the cycle's energy loop so that the base keeps the orbit while w moves.
+- rigid-lc + residual, mode ``nullspace``: rigid-lc's shortfall is friction it does not
+  compensate, which drains energy along the orbit; a generalized force along the nullspace
+  direction puts energy back without touching the constraint.
+- observation: the plant state, H_d, the task features (H̃, x, ẋ, v), the base's own energy
+  error H̃_base, the model correction w and the base's dynamic state (η, η̇, q̄ of
+  elastic-lc; s_d, σ, π̂ of friction-lc).
+- training: domain randomization over the base's model masses (uniform, a little wider than
+  the conditions evaluated), seeded random starts, 10 s episodes, the agent at 100 Hz; the
+  shipped model is the best periodic evaluation (seeds 10000+, never those of the scenarios).
+- from scratch: the same budget and algorithm, torque mode, the full motor torque range.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from lc_envs.registration import ELASTIC_ARM, FRICTION_ARM, residual_id
+
+__all__ = ["ANALYTIC_DESIGNS", "LEARNED_DESIGNS", "POLICIES", "POLICY_DIR", "PolicySpec"]
+
+#: the shipped policies (a source checkout's ``policies/`` folder)
+POLICY_DIR = Path(__file__).resolve().parents[1] / "policies"
+
+
+@dataclass(frozen=True)
+class PolicySpec:
+    """How a shipped policy is trained: ``lc-train --env ENV --algo ALGO --timesteps T --seed S
+    --env-kwargs ENV_KWARGS --hyperparams HYPERPARAMS``.
+
+    Attributes:
+        env_id: the residual environment id it is trained on.
+        env_kwargs: its keywords (plant, base, residual mode and scale, randomization).
+        timesteps: agent steps of training.
+        seed: the training run's seed.
+        algo: SB3 algorithm.
+        hyperparams: SB3 arguments and lc-train's run keys.
+    """
+
+    env_id: str
+    env_kwargs: dict[str, Any]
+    timesteps: int
+    seed: int = 0
+    algo: str = "sac"
+    hyperparams: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def base(self) -> str:
+        return self.env_kwargs["base"]
+
+
+#: TD3 with small networks (the shipped files stay small), observation normalization, Gaussian
+#: exploration noise of 0.1 (a residual explores near zero), an evaluation every 5,000 steps
+_TD3 = {"learning_rate": 3e-4, "buffer_size": 100_000, "learning_starts": 2_000, "batch_size": 256, "gamma": 0.99,
+        "policy_kwargs": {"net_arch": [64, 64]}, "normalize": True, "action_noise": 0.1, "eval_freq": 5_000,
+        "eval_episodes": 3}
+_TIMESTEPS = 60_000
+#: rewards that weigh the errors a residual should remove: the base's typical error ~ 1 per tick
+_ELASTIC_REWARD = {"energy_weight": 16.0, "constraint_weight": 2500.0}
+_FRICTION_REWARD = {"energy_weight": 400.0, "effort_weight": 1e-5}
+_ELASTIC_RESIDUAL = {"mode": "model", "model_scale": 0.15, "model_rate": 1.0, "base_state": True,
+                     "base_randomization": {"model_mass_scale": [0.88, 1.12]}, **_ELASTIC_REWARD}
+_FRICTION_RESIDUAL = {"mode": "model", "model_scale": 0.2, "model_rate": 1.0, "base_state": True,
+                      "base_randomization": {"model_mass_scale": [0.95, 1.25]}, **_FRICTION_REWARD}
+
+POLICIES: dict[str, PolicySpec] = {
+    "elastic-lc-residual": PolicySpec(residual_id(ELASTIC_ARM), {"base": "elastic-lc", **_ELASTIC_RESIDUAL},
+                                      _TIMESTEPS, algo="td3", hyperparams=_TD3),
+    "cascaded-residual": PolicySpec(residual_id(ELASTIC_ARM),
+                                    {"base": "cascaded", "base_kwargs": {"feedforward": "full"}, **_ELASTIC_RESIDUAL},
+                                    _TIMESTEPS, algo="td3", hyperparams=_TD3),
+    "elastic-scratch": PolicySpec(residual_id(ELASTIC_ARM), {"base": "none", "mode": "torque", **_ELASTIC_REWARD},
+                                  _TIMESTEPS, algo="td3", hyperparams=_TD3),
+    "friction-lc-residual": PolicySpec(residual_id(FRICTION_ARM), {"base": "friction-lc", **_FRICTION_RESIDUAL},
+                                       _TIMESTEPS, algo="td3", hyperparams=_TD3),
+    "rigid-lc-residual": PolicySpec(residual_id(FRICTION_ARM), {"base": "rigid-lc", "mode": "nullspace", "scale": 2.0,
+                                                                **_FRICTION_REWARD},
+                                    _TIMESTEPS, algo="td3", hyperparams=_TD3),
+    "friction-scratch": PolicySpec(residual_id(FRICTION_ARM), {"base": "none", "mode": "torque", **_FRICTION_REWARD},
+                                   _TIMESTEPS, algo="td3", hyperparams=_TD3),
+}
+
+#: per arm, the analytic designs: (design, controller, options)
+ANALYTIC_DESIGNS: dict[str, tuple[tuple[str, str, dict[str, Any]], ...]] = {
+    ELASTIC_ARM: (("elastic-lc", "elastic-lc", {}), ("cascaded-none", "cascaded", {"feedforward": "none"}),
+                  ("cascaded-full", "cascaded", {"feedforward": "full"})),
+    FRICTION_ARM: (("friction-lc", "friction-lc", {}), ("rigid-lc", "rigid-lc", {})),
+}
+#: per arm, the learned designs: (design, shipped policy)
+LEARNED_DESIGNS: dict[str, tuple[tuple[str, str], ...]] = {
+    ELASTIC_ARM: (("elastic-lc+residual", "elastic-lc-residual"), ("cascaded-full+residual", "cascaded-residual"),
+                  ("scratch", "elastic-scratch")),
+    FRICTION_ARM: (("friction-lc+residual", "friction-lc-residual"), ("rigid-lc+residual", "rigid-lc-residual"),
+                   ("scratch", "friction-scratch")),
+}

@@ -1,0 +1,50 @@
+"""Videos of evaluated cases: one real-time mp4 per case (``lc-eval --video``).
+
+The episode is run again with ``render_mode="rgb_array_list"``, whose frames the plants take
+at ``RENDER_FPS`` per simulated second whatever the control period, under Gymnasium's
+``RecordVideo`` (which needs MoviePy, part of the ``eval`` extra).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from gymnasium.wrappers import RecordVideo
+
+from eval.plots import slug
+from eval.scenarios import Case
+from lc_envs.registration import make_env
+
+__all__ = ["record_video"]
+
+
+def record_video(case: Case, seed: int, directory: Path, camera_name: str = "side") -> Path:
+    """Run one episode of ``case`` from ``seed`` and write ``directory/<case>.mp4``.
+
+    Raises:
+        ValueError: without MoviePy.
+    """
+    try:
+        import moviepy  # noqa: F401  (RecordVideo imports it only when it writes)
+    except ImportError:
+        raise ValueError("videos need MoviePy: pip install 'lc-envs[eval]'") from None
+    from eval.runner import make_policy
+
+    directory.mkdir(parents=True, exist_ok=True)
+    name = slug(case.name)
+    env = make_env(case.env_id, render_mode="rgb_array_list", camera_name=camera_name, **case.env_kwargs)
+    env = RecordVideo(env, str(directory), episode_trigger=lambda _: True, name_prefix=name)
+    try:
+        policy = make_policy(case, env)
+        policy.check_env(env)
+        obs, _ = env.reset(seed=seed)
+        policy.reset(obs)
+        done = False
+        while not done:
+            obs, _, terminated, truncated, _ = env.step(policy.act(obs))
+            done = terminated or truncated
+    finally:
+        env.close()  # writes the file
+    path = directory / f"{name}.mp4"
+    (directory / f"{name}-episode-0.mp4").replace(path)
+    return path
