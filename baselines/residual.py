@@ -221,7 +221,8 @@ class ResidualAction(gym.Wrapper):
         target = 1.0 + self.target_scale * float(a[-1]) if self.mode == "link_target" else None
         if self.mode == "model":
             self._w = min(max(self._w + self._dw * float(a[0]), -1.0), 1.0)
-        total = 0.0
+        total, sq, work, peak = 0.0, 0.0, 0.0, 0.0
+        dt = self._plant.dt
         for _ in range(self.action_repeat):
             u_res = self.residual_torque(a, self._obs)
             try:
@@ -237,9 +238,15 @@ class ResidualAction(gym.Wrapper):
             obs, reward, terminated, truncated, info = self.env.step(u)
             total += float(reward)
             self._obs = obs
+            applied = self._plant.data.ctrl  # clipped, and delayed under an actuation delay
+            sq += float(applied.dot(applied)) * dt
+            work += max(0.0, info["motor_power"]) * dt
+            peak = max(peak, float(np.abs(applied).max()))
             if terminated or truncated:
                 break
-        info = dict(info, base_torque=u_base, residual_torque=u_res)
+        # effort over every tick of the agent step: a record taken once per agent step would miss the peaks
+        info = dict(info, base_torque=u_base, residual_torque=u_res, held_torque_sq_integral=sq,
+                    held_motor_work_pos=work, held_peak_torque=peak)
         return obs, total, terminated, truncated, info
 
     def _base_torque(self, link_torque: np.ndarray | None, target: float | None) -> np.ndarray:
@@ -255,9 +262,8 @@ class ResidualAction(gym.Wrapper):
         """(the base's torque, the torque of its law with the masses rescaled by 1 + model_scale · w)."""
         state = self.base.state_dict()
         u_base = self.base.act(self._obs)
-        if w == 0.0:
-            return u_base, u_base
-        alternate = self._alternates[w > 0.0]
+        # the alternate runs at w = 0 too: model_energy needs its energy on the side w moves to
+        alternate = self._alternates[w >= 0.0]
         w = abs(w)
         alternate.load_state_dict(state)
         u_alt = alternate.act(self._obs)
@@ -266,9 +272,23 @@ class ResidualAction(gym.Wrapper):
         self.base.load_state_dict({k: ours[k] + w * (theirs[k] - ours[k]) for k in ours})
         return u_base, u_base + w * (u_alt - u_base)
 
+    def model_energy(self, obs: np.ndarray) -> tuple[float, float]:
+        """(H_w, ∂H_w/∂w) [J]: the energy that the base's law at the corrected model assigns to the
+        plant state in ``obs`` (interpolated in w as the torque is) and its slope in w, in mode
+        ``model``. Beside the plant's energy H, H_w − H measures what the corrected model still
+        gets wrong and the slope says which way w should move: for a pure mass error,
+        (H_w − H) ∂H_w/∂w is the gradient of ½ (H_w − H)² in w."""
+        h_base = self.base.energy_estimate(obs)
+        side = 1.0 if self._w >= 0.0 else -1.0
+        slope = side * (self._alternates[self._w >= 0.0].energy_estimate(obs) - h_base)
+        return h_base + self._w * slope, slope
+
     def _base_failed(self, err: Exception):
         # the plant's own diverged-step info, so every key is there (NaN where no value exists)
         info = self._plant._diverged_info(f"base controller failed at t={self._plant.time:.4f} s: {err}")
+        nan = float("nan")
+        info.update(base_torque=np.full_like(self._high, nan), residual_torque=np.full_like(self._high, nan),
+                    held_torque_sq_integral=nan, held_motor_work_pos=nan, held_peak_torque=nan)
         self._plant._needs_reset = True
         return self._obs.copy(), 0.0, False, True, info
 
@@ -292,14 +312,15 @@ def _check_randomization(spec: dict[str, Any] | None, fixed: dict[str, Any]) -> 
 
 
 class TaskFeatures(gym.Wrapper):
-    """Observation = [plant state, H_d, H̃, x, ẋ, v, H̃_base, w] (+ the base controller's internal state).
+    """Observation = [plant state, H_d, H̃, x, ẋ, v, H̃_base (, w, H_w − H, ∂H_w/∂w)] (+ the base's state).
 
     H̃, x, ẋ and v come from the environment's ``info``: exact plant quantities even with
     observation noise. H̃_base is the base controller's own energy error, the energy its
     model assigns to the observed state (with its internal state) minus H_d: under a model
     error the two energy errors differ, and their difference is what the base gets wrong.
-    It is there when a :class:`ResidualAction` with a base is inside; w, the residual's model
-    correction, when that residual is in mode ``model``. ``obs_slices`` of the
+    It is there when a :class:`ResidualAction` with a base is inside. In mode ``model`` the
+    residual's model correction w follows, with the energy error of the corrected model
+    H_w − H and its slope in w (:meth:`ResidualAction.model_energy`). ``obs_slices`` of the
     result names the new parts.
 
     Args:
@@ -325,7 +346,7 @@ class TaskFeatures(gym.Wrapper):
         if self._residual is not None:
             sizes.append(("H_tilde_base", 1))
             if self._residual.mode == "model":
-                sizes.append(("model_correction", 1))
+                sizes += [("model_correction", 1), ("H_model_error", 1), ("H_model_slope", 1)]
         if self._base_state:
             sizes.append(("base_state", sum(np.size(v) for v in _public_state(self._residual.base))))
         start = n_obs
@@ -340,7 +361,8 @@ class TaskFeatures(gym.Wrapper):
             base = self._residual.base  # drawn anew at each reset under base_randomization
             parts.append([base.energy_estimate(obs) - obs[self._h_d_index]])
             if self._residual.mode == "model":
-                parts.append([self._residual.model_correction])
+                h_w, slope = self._residual.model_energy(obs)
+                parts.append([self._residual.model_correction, h_w - info["H"], slope])
             if self._base_state:
                 parts += [np.ravel(v) for v in _public_state(base)]
         return np.concatenate(parts).astype(np.float64)

@@ -9,7 +9,8 @@ to resume (the replay buffer) and TensorBoard logs are removed, so that what rem
 ``lc-eval`` needs: ``config.json``, ``model.zip`` and ``vecnormalize.pkl`` (the run's best
 periodic evaluation, on seeds never used by the scenarios: its ``best_model.zip`` and the
 normalization statistics saved with it) and the learning curve ``evaluations.jsonl``. The
-wall time of each training goes to ``OUT/<name>/training.json``.
+wall time of each training goes to ``OUT/<name>/training.json``, the learning curves of all
+of them to ``OUT/learning_curves.png``.
 Then ``lc-eval --scenario designs-elastic`` and ``--scenario designs-friction`` evaluate them.
 """
 
@@ -27,6 +28,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from eval.designs import POLICIES, POLICY_DIR, PolicySpec  # noqa: E402
+from eval.plots import plot_learning_curves  # noqa: E402
 
 #: files of a run directory that evaluation needs, and their names in the shipped directory
 KEEP = {"config.json": "config.json", "best_model.zip": "model.zip", "best_vecnormalize.pkl": "vecnormalize.pkl",
@@ -76,6 +78,9 @@ def main() -> None:
                 if proc.returncode != 0:
                     sys.exit(f"training {name} failed (exit status {proc.returncode}): {' '.join(proc.args)}")
                 _finish(name, Path(tmp) / name, args.out, time.perf_counter() - start)
+    curves = {name: [json.loads(line) for line in (args.out / name / "evaluations.jsonl").read_text().splitlines()]
+              for name in POLICIES if (args.out / name / "evaluations.jsonl").exists()}
+    print(f"learning curves: {plot_learning_curves(curves, args.out / 'learning_curves.png')}")
 
 
 if __name__ == "__main__":

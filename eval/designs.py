@@ -21,8 +21,12 @@ Why the residuals look as they do (docs/designs.md has the evidence):
   exact corrections learned worse than the base in pilot runs (link and target modes, SAC and
   TD3, 100,000 steps).
 - scale: model_scale covers the masses evaluated (0.9-1.1 on ElasticArm with ±15 %, 1.2 on
-  FrictionArm with ±20 %), model_rate 1/s lets w cross its range in about a second, slower
-  than the cycle's energy loop so that the base keeps the orbit while w moves.
+  FrictionArm with ±20 %). model_rate: on FrictionArm 1/s, w crosses its range in a second,
+  fast enough to correct the model before the arm sticks; on ElasticArm 0.25/s, slower than
+  the energy loop, so that an untrained policy's constant output does not drive the model
+  to the edge of its range within an episode (at 1/s every ElasticArm training stayed
+  worse than the base alone: eval energy_rmse 1.1-2.0 J against 0.59 J; at 0.25/s 0.07 J
+  after 10,000 steps).
 - rigid-lc + residual, mode ``nullspace``: rigid-lc's shortfall is friction it does not
   compensate, which drains energy along the orbit; a generalized force along the nullspace
   direction puts energy back without touching the constraint.
@@ -84,7 +88,7 @@ _TIMESTEPS = 60_000
 #: rewards that weigh the errors a residual should remove: the base's typical error ~ 1 per tick
 _ELASTIC_REWARD = {"energy_weight": 16.0, "constraint_weight": 2500.0}
 _FRICTION_REWARD = {"energy_weight": 400.0, "effort_weight": 1e-5}
-_ELASTIC_RESIDUAL = {"mode": "model", "model_scale": 0.15, "model_rate": 1.0, "base_state": True,
+_ELASTIC_RESIDUAL = {"mode": "model", "model_scale": 0.15, "model_rate": 0.25, "base_state": True,
                      "base_randomization": {"model_mass_scale": [0.88, 1.12]}, **_ELASTIC_REWARD}
 _FRICTION_RESIDUAL = {"mode": "model", "model_scale": 0.2, "model_rate": 1.0, "base_state": True,
                       "base_randomization": {"model_mass_scale": [0.95, 1.25]}, **_FRICTION_REWARD}

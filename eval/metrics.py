@@ -30,9 +30,14 @@ for the per-phase metrics). Units in brackets.
   ``floquet_check``: its evidence (the largest multiplier at two perturbation sizes, the
   decay rate of a followed perturbation, passed, and the reason where floquet_max is null).
 - ``cycle_reached`` (1 or 0; its mean over seeds is a success fraction): the episode did not
-  diverge and over the final window |H_final_mean − H_d| ≤ 5 % H_d and constraint_rmse ≤
-  1e-3 (``CYCLE_ENERGY_TOL``, ``CYCLE_CONSTRAINT_TOL``), the criterion of the envelope maps.
-- ``diverged`` (bool) and ``truncation_reason``.
+  diverge, the arm oscillates (``period`` is not null) and over the final window
+  |H_final_mean − H_d| ≤ 5 % H_d and constraint_rmse ≤ 1e-3 (``CYCLE_ENERGY_TOL``,
+  ``CYCLE_CONSTRAINT_TOL``), the criterion of the envelope maps. Energy and orbit error alone
+  cannot tell the cycle from an arm that friction holds at rest at a turning point of L_d
+  (H = H_d, distance 0): the period can.
+- ``diverged`` (bool) and ``truncation_reason``. A diverged episode has no final window and
+  no complete effort: every other metric is null (the reason is ``truncation_reason``), and
+  ``cycle_reached`` is 0; summaries count such episodes in their ``diverged`` column.
 """
 
 from __future__ import annotations
@@ -131,9 +136,15 @@ def episode_metrics(traj: Trajectory, orbits: dict[float, ReferenceOrbit] | None
                            **_window_metrics(traj, mask, orbits.get(float(h_d)))})
     out["phases"] = phases
     h_d_final = float(traj.H_d[-1])
-    out["cycle_reached"] = float(not out["diverged"] and h_d_final > 0.0
+    # an oscillation is required: an arm held by stiction at a turning point of L_d has H = H_d,
+    # x = 0 and a zero distance to the orbit, but no cycle
+    out["cycle_reached"] = float(not out["diverged"] and h_d_final > 0.0 and out["period"] is not None
                                  and abs(out["H_final_mean"] - h_d_final) <= CYCLE_ENERGY_TOL * h_d_final
                                  and out["constraint_rmse"] <= CYCLE_CONSTRAINT_TOL)
+    if out["diverged"]:  # values of the part before the divergence would pass for the episode's
+        kept = ("diverged", "truncation_reason", "cycle_reached", "floquet_max", "floquet_check")
+        out = {k: (v if k in kept else None) for k, v in out.items()}
+        out["phases"] = []
     return out
 
 

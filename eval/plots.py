@@ -14,8 +14,8 @@ import numpy as np  # noqa: E402
 
 from eval.trajectory import Trajectory  # noqa: E402
 
-__all__ = ["plot_energy_comparison", "plot_envelope_boundaries", "plot_envelope_maps", "plot_episode",
-           "plot_kinetic_energy_split", "plot_sweep", "slug"]
+__all__ = ["plot_design_bars", "plot_energy_comparison", "plot_envelope_boundaries", "plot_envelope_maps",
+           "plot_episode", "plot_kinetic_energy_split", "plot_learning_curves", "plot_sweep", "slug"]
 
 
 def slug(name: str) -> str:
@@ -113,6 +113,59 @@ def plot_sweep(points: dict[str, list[tuple[float, float, float, float]]], param
     ax.set_ylabel(metric)
     ax.grid(True, alpha=0.3, which="both")
     ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_design_bars(stats: dict[str, dict[tuple[str, str], tuple[float, float, float]]], designs: Sequence[str],
+                     conditions: Sequence[str], path: Path, title: str) -> Path:
+    """One panel per metric: bars per condition, one per design, with 95 % CI whiskers (log scale).
+
+    Args:
+        stats: per metric, (design, condition) -> (mean, ci_low, ci_high); missing pairs are gaps.
+        designs: the bar order within a condition.
+        conditions: the x-axis order.
+    """
+    fig, axes = plt.subplots(len(stats), 1, figsize=(max(8.0, 1.3 * len(conditions) * len(designs) / 3), 3.0 * len(stats)),
+                             squeeze=False)
+    width = 0.8 / len(designs)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    x = np.arange(len(conditions))
+    for ax, (metric, values) in zip(axes[:, 0], stats.items(), strict=True):
+        for k, design in enumerate(designs):
+            rows = [values.get((design, c), (np.nan, np.nan, np.nan)) for c in conditions]
+            mean, low, high = (np.array(col, dtype=float) for col in zip(*rows, strict=True))
+            err = np.vstack([np.clip(mean - low, 0, None), np.clip(high - mean, 0, None)])
+            ax.bar(x + (k - (len(designs) - 1) / 2) * width, mean, width, yerr=err, capsize=2, label=design,
+                   color=colors[k % len(colors)])
+        ax.set_yscale("log")
+        ax.set_ylabel(metric)
+        ax.set_xticks(x, conditions, fontsize="small")
+        ax.grid(True, axis="y", alpha=0.3, which="both")
+    axes[0, 0].set_title(title)
+    axes[0, 0].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_learning_curves(curves: dict[str, list[dict[str, float]]], path: Path) -> Path:
+    """Energy and orbit error of the periodic evaluations against the training steps, one line
+    per run (the rows of each run's ``evaluations.jsonl``)."""
+    fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
+    for name, rows in curves.items():
+        steps = [r["timesteps"] for r in rows]
+        for ax, key in zip(axes, ("energy_rmse", "orbit_error"), strict=True):
+            ax.plot(steps, [r[key] for r in rows], "o-", ms=3, label=name)
+    for ax, key in zip(axes, ("energy_rmse [J]", "orbit_error [rad]"), strict=True):
+        ax.set_yscale("log")
+        ax.set_xlabel("agent steps")
+        ax.set_ylabel(key)
+        ax.grid(True, alpha=0.3, which="both")
+    axes[1].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

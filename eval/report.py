@@ -8,7 +8,9 @@ Writes to the output directory:
 - ``report.md``: the scenario, the exact command, versions, the tables with CIs, the
   expectations and the plots embedded, to paste into a paper or an issue;
 - ``plots/``: per case (first seed) energy with H_d dashed, ‖x‖, joint angles, torques;
-  all cases' energy; the kinetic-energy split of the elastic design; sweep plots.
+  all cases' energy; the kinetic-energy split of the elastic design; sweep plots; for a
+  grid, the envelope maps; for a comparison of designs under conditions, one figure of bars
+  per design and condition with their CIs (``designs.png``) instead of the per-case plots.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from eval.plots import (
+    plot_design_bars,
     plot_energy_comparison,
     plot_envelope_boundaries,
     plot_envelope_maps,
@@ -149,6 +152,8 @@ def _write_plots(scenario: Scenario, results: list[EpisodeResult], summary, out_
             first[r.case.name] = r
     if scenario.grid is not None:
         return _grid_plots(scenario, summary, plot_dir)
+    if all(c.design is not None and c.condition is not None for c in scenario.cases):
+        return [_design_plot(scenario, summary, plot_dir)]
     if scenario.sweep is not None:
         for metric in scenario.sweep.metrics:
             points: dict[str, list[tuple[float, float, float, float]]] = {}
@@ -173,6 +178,24 @@ def _write_plots(scenario: Scenario, results: list[EpisodeResult], summary, out_
         figures.insert(1, plot_kinetic_energy_split(elastic, plot_dir / "kinetic_energy.png"))
     return figures
 
+
+
+#: the metrics of the design comparison figure
+DESIGN_METRICS = ("energy_rmse", "constraint_rmse", "orbit_error")
+
+
+def _design_plot(scenario: Scenario, summary, plot_dir: Path) -> Path:
+    """A comparison of designs: per metric, bars per condition and design with their CIs."""
+    designs = list(dict.fromkeys(c.design for c in scenario.cases))
+    conditions = list(dict.fromkeys(c.condition for c in scenario.cases))
+    stats: dict[str, dict[tuple[str, str], tuple[float, float, float]]] = {m: {} for m in DESIGN_METRICS}
+    for case in scenario.cases:
+        metrics = summary.get(case.name, {}).get("metrics", {})
+        for metric in DESIGN_METRICS:
+            stat = metrics.get(metric)
+            if stat and stat["mean"] is not None:
+                stats[metric][(case.design, case.condition)] = (stat["mean"], stat["ci_low"], stat["ci_high"])
+    return plot_design_bars(stats, designs, conditions, plot_dir / "designs.png", scenario.name)
 
 
 def _grid_plots(scenario: Scenario, summary, plot_dir: Path) -> list[Path]:

@@ -48,10 +48,11 @@ def summarize(records: Sequence[dict[str, Any]], case_order: Sequence[str] | Non
     for case in names:
         recs = by_case[case]
         metrics = {name: stats([r["metrics"].get(name) for r in recs]) for name in METRIC_NAMES}
-        n_phases = min(len(r["metrics"].get("phases", [])) for r in recs)
+        finished = [r for r in recs if not r["metrics"].get("diverged")]  # a diverged episode has no phases
+        n_phases = min((len(r["metrics"].get("phases", [])) for r in finished), default=0)
         phases = []
         for k in range(n_phases):
-            entries = [r["metrics"]["phases"][k] for r in recs]
+            entries = [r["metrics"]["phases"][k] for r in finished]
             phases.append({"H_d": entries[0]["H_d"], "start": entries[0]["start"], "stop": entries[0]["stop"],
                            **{m: stats([e.get(m) for e in entries]) for m in PHASE_METRICS}})
         summary[case] = {
@@ -82,12 +83,13 @@ def header(metric: str) -> str:
 
 
 def summary_table(summary: dict[str, dict[str, Any]], metrics: Sequence[str] = TABLE_METRICS, ci: bool = True) -> str:
-    """Markdown table: one row per case, mean ± std [95 % CI] over seeds."""
-    lines = ["| case | controller | episodes | " + " | ".join(map(header, metrics)) + " |",
-             "|" + "---|" * (3 + len(metrics))]
+    """Markdown table: one row per case, mean ± std [95 % CI] over the seeds that did not
+    diverge, and the number that did."""
+    lines = ["| case | controller | episodes | diverged | " + " | ".join(map(header, metrics)) + " |",
+             "|" + "---|" * (4 + len(metrics))]
     for case, s in summary.items():
         cells = [fmt(s["metrics"][m], ci) for m in metrics]
-        lines.append(f"| {case} | {s['controller']} | {s['episodes']} | " + " | ".join(cells) + " |")
+        lines.append(f"| {case} | {s['controller']} | {s['episodes']} | {s['diverged']} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 

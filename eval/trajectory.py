@@ -96,9 +96,14 @@ def rollout(env, policy, seed: int | None, record_hz: float = 1000.0, progress=N
             break
         u = plant.data.ctrl.copy()  # the applied (clipped) torques
         step_dt, t_prev = info["time"] - t_prev, info["time"]  # > dt with an action repeat
-        sq += float(u @ u) * step_dt
-        work += max(0.0, info["motor_power"]) * step_dt
-        peak = max(peak, float(np.abs(u).max()))
+        if "held_peak_torque" in info:  # a residual wrapper: the effort over every tick it held the action
+            sq += info["held_torque_sq_integral"]
+            work += info["held_motor_work_pos"]
+            peak = max(peak, info["held_peak_torque"])
+        else:
+            sq += float(u @ u) * step_dt
+            work += max(0.0, info["motor_power"]) * step_dt
+            peak = max(peak, float(np.abs(u).max()))
         if steps % every == 0 or terminated or truncated:
             record(info, u)
         if progress is not None and steps % 1000 == 0:

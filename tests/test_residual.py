@@ -282,3 +282,23 @@ def test_tiny_training_run_through_the_cli_then_lc_eval(tmp_path):
 def _write(path, value):
     path.write_text(json.dumps(value))
     return path
+
+
+def test_effort_metrics_count_every_tick_the_residual_holds():
+    """With a = 0 held for 10 ticks the plant runs exactly as under the base alone; the effort
+    metrics must agree with the base's, which a record once per agent step would not (it misses
+    the first ticks' peak)."""
+    from eval.trajectory import rollout
+
+    class Zero:
+        def reset(self, obs):
+            pass
+
+        def act(self, obs):
+            return np.zeros(1, dtype=np.float32)
+
+    residual = rollout(gym.make("lc_envs/FrictionArmResidual-v0", mode="nullspace", episode_seconds=0.5), Zero(), 3)
+    plant = gym.make("lc_envs/FrictionArm-v0", initial_state="random", episode_seconds=0.5)
+    base = rollout(plant, make_controller("friction-lc", plant), 3)
+    for key in ("torque_sq_integral", "motor_work_pos", "peak_torque"):
+        assert getattr(residual, key) == pytest.approx(getattr(base, key), rel=1e-12), key

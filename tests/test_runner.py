@@ -109,3 +109,51 @@ def test_sweep_scenario_writes_its_plot(tmp_path):
     finish_run(scenario, results, tmp_path)
     assert (tmp_path / "plots" / "sweep_energy_rmse.png").stat().st_size > 10_000
     assert "![sweep_energy_rmse](plots/sweep_energy_rmse.png)" in (tmp_path / "report.md").read_text()
+
+
+def test_a_diverged_episode_reports_no_numbers_but_its_reason(tmp_path):
+    """A joint faster than max_joint_velocity ends the episode: its final-window metrics would
+    describe the part before the divergence, so they are null and the summary counts it."""
+    from eval.summary import summarize, summary_table
+
+    diverging = Case("wild", F, "friction-lc", {"episode_seconds": 1.0, "max_joint_velocity": 0.5}, {})
+    calm = Case("calm", F, "friction-lc", {"episode_seconds": 0.5}, {})
+    run_cases((diverging, calm), [0], tmp_path, RunOptions(floquet=False, show_progress=False))
+    records = {r["case"]: r["metrics"] for r in read_episodes(tmp_path / "episodes.jsonl")}
+    wild = records["wild"]
+    assert wild["diverged"] and wild["truncation_reason"].startswith("diverged")
+    assert wild["cycle_reached"] == 0.0 and wild["phases"] == []
+    assert all(wild[k] is None for k in ("energy_rmse", "H_final_mean", "constraint_rmse", "peak_torque"))
+    assert records["calm"]["energy_rmse"] is not None
+    table = summary_table(summarize(list(read_episodes(tmp_path / "episodes.jsonl"))), metrics=("energy_rmse",))
+    assert "| wild | friction-lc | 1 | 1 | – |" in table
+
+
+def test_an_arm_at_rest_on_the_orbit_has_not_reached_the_cycle():
+    """At a turning point of L_d the arm has H = H_d, x = 0 and a zero distance to the orbit; held
+    there by stiction it satisfies every energy and orbit criterion, and only the missing
+    oscillation tells. The same samples moving along the orbit do reach the cycle."""
+    import gymnasium as gym
+
+    from eval.metrics import episode_metrics
+    from eval.trajectory import Trajectory
+
+    plant = gym.make(F).unwrapped
+    orbit = plant.task.reference_orbit(0.2)
+    n, t = 6001, np.linspace(0.0, 6.0, 6001)  # a final window (the last 20 %) of two periods
+
+    def trajectory(k: np.ndarray) -> Trajectory:
+        zeros = np.zeros(n)
+        return Trajectory(t=t, H=np.full(n, 0.2), H_d=np.full(n, 0.2), x=np.zeros((n, 5)), q=orbit.q[k],
+                          qdot=orbit.qdot[k], u=np.zeros((n, 6)), motor_power=zeros, ke_constraint=zeros,
+                          ke_nullspace=zeros, torque_sq_integral=0.0, motor_work_pos=0.0, peak_torque=0.0, steps=n,
+                          total_reward=0.0, episode_seconds=6.0, truncation_reason="time_limit", wall_seconds=0.0,
+                          schedule=[[0.0, 0.2]])
+
+    turning = int(np.argmin(np.linalg.norm(orbit.qdot, axis=1)))
+    at_rest = episode_metrics(trajectory(np.full(n, turning)), {0.2: orbit})
+    assert at_rest["orbit_error"] < 1e-9 and at_rest["energy_rmse"] == 0.0
+    assert at_rest["period"] is None and at_rest["cycle_reached"] == 0.0
+    phase = ((t / orbit.period) % 1.0 * (len(orbit.q) - 1)).astype(int)  # moving along L_d
+    moving = episode_metrics(trajectory(phase), {0.2: orbit})
+    assert moving["period"] == pytest.approx(orbit.period, rel=0.01) and moving["cycle_reached"] == 1.0

@@ -1,0 +1,95 @@
+"""The designs compared under imperfections: conditions, the design scenarios, the shipped policies."""
+
+from __future__ import annotations
+
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import lc_envs  # noqa: F401
+from baselines.conditions import CONDITIONS, conditions_for, get_condition
+from baselines.learned import LearnedPolicy
+from eval.designs import LEARNED_DESIGNS, POLICIES, POLICY_DIR
+from eval.records import read_episodes
+from eval.report import finish_run
+from eval.runner import RunOptions, run_cases
+from eval.scenarios import Case, Scenario, get_scenario
+from lc_envs.registration import ELASTIC_ARM, FRICTION_ARM
+
+E, F = ELASTIC_ARM, FRICTION_ARM
+
+
+def test_unknown_or_misplaced_conditions_are_clear_errors():
+    with pytest.raises(ValueError, match="unknown condition 'mass'; known: nominal"):
+        get_condition("mass")
+    with pytest.raises(ValueError, match="applies to lc_envs/FrictionArm-v0, not to lc_envs/ElasticArm-v0"):
+        get_condition("friction-x2").check_plant(E)
+    assert [c.name for c in conditions_for("lc_envs/ElasticArmResidual-v0")][0] == "nominal"
+    assert {c.name for c in conditions_for(E)} >= {"model-mass-10%", "model-mass+10%", "delay-3", "obs-noise"}
+    assert {c.name for c in conditions_for(F)} >= {"model-mass+20%", "friction-x2", "low-energy"}
+
+
+def test_a_condition_fixes_a_residual_base_and_leaves_scratch_without_a_model():
+    condition = CONDITIONS["model-mass+20%"]
+    residual = condition.residual_env_kwargs({"base": "friction-lc", "base_randomization": {"model_mass_scale": [1, 2]},
+                                              "base_kwargs": {"projection": True}})
+    assert residual == {"base": "friction-lc", "base_kwargs": {"projection": True, "model_mass_scale": 1.2}}
+    assert condition.residual_env_kwargs({"base": "none"}) == {"base": "none"}
+    assert CONDITIONS["delay-3"].residual_env_kwargs({"base": "none"}) == {"base": "none", "action_delay": 3}
+
+
+@pytest.mark.parametrize("name", ["designs-elastic", "designs-friction"])
+def test_design_scenarios_cover_every_design_under_every_condition(name):
+    scenario = get_scenario(name)
+    env_id = E if name.endswith("elastic") else F
+    pairs = {(c.design, c.condition) for c in scenario.cases}
+    designs = {c.design for c in scenario.cases}
+    assert pairs == {(d, c.name) for d in designs for c in conditions_for(env_id)}
+    assert {d for d, _ in LEARNED_DESIGNS[env_id]} <= designs
+    assert scenario.episodes >= 5 and scenario.first_seed >= 20_000  # training and its evaluations use other seeds
+    for case in scenario.cases:
+        if case.policy_dir is not None:  # the shipped policy, under the condition's base and plant
+            assert "base_randomization" not in case.env_kwargs
+
+
+@pytest.mark.parametrize("policy", sorted(POLICIES))
+def test_shipped_policies_match_their_specs(policy):
+    directory = POLICY_DIR / policy
+    config = json.loads((directory / "config.json").read_text())
+    spec = POLICIES[policy]
+    assert config["env_id"] == spec.env_id and config["seed"] == spec.seed and config["algo"] == spec.algo
+    assert config["env_kwargs"] == spec.env_kwargs
+    learned = LearnedPolicy(directory)
+    env = gym.make(spec.env_id, **spec.env_kwargs)
+    obs, _ = env.reset(seed=0)
+    learned.check_env(env)
+    action = learned.act(obs)
+    assert action.shape == env.action_space.shape and np.all(np.abs(action) <= 1.0)
+
+
+def test_shipped_policies_are_small():
+    assert sum(f.stat().st_size for f in POLICY_DIR.rglob("*") if f.is_file()) < 20e6
+
+
+def test_a_policy_refuses_an_environment_of_another_layout():
+    learned = LearnedPolicy(POLICY_DIR / "friction-lc-residual")
+    with pytest.raises(ValueError, match="trained on lc_envs/FrictionArmResidual-v0"):
+        learned.check_env(gym.make("lc_envs/ElasticArmResidual-v0"))
+    with pytest.raises(ValueError, match="observation"):  # same id, another observation layout
+        learned.check_env(gym.make("lc_envs/FrictionArmResidual-v0", mode="torque"))
+
+
+def test_a_design_comparison_records_design_and_condition_and_draws_its_bars(tmp_path):
+    cases = tuple(Case(f"{design}@{condition}", F, controller, {"episode_seconds": 0.5, **get_condition(condition).env_kwargs},
+                       get_condition(condition).controller_kwargs, design=design, condition=condition)
+                  for design, controller in (("friction-lc", "friction-lc"), ("rigid-lc", "rigid-lc"))
+                  for condition in ("nominal", "model-mass+20%"))
+    scenario = Scenario("tiny-designs", "test", cases)
+    results = run_cases(cases, [0, 1], tmp_path, RunOptions(floquet=False, show_progress=False))
+    finish_run(scenario, results, tmp_path)
+    records = read_episodes(tmp_path / "episodes.jsonl")
+    assert {(r["design"], r["condition"]) for r in records} == {(c.design, c.condition) for c in cases}
+    assert (tmp_path / "plots" / "designs.png").stat().st_size > 10_000
+    assert "plots/designs.png" in (tmp_path / "report.md").read_text()
