@@ -22,7 +22,9 @@ Why the residuals look as they do (docs/designs.md has the evidence):
   TD3, 100,000 steps).
 - scale: model_scale covers the masses evaluated (0.9-1.1 on ElasticArm with ±15 %, 1.2 on
   FrictionArm with ±20 %). model_rate: on FrictionArm 1/s, w crosses its range in a second,
-  fast enough to correct the model before the arm sticks; on ElasticArm 0.25/s, slower than
+  fast enough to correct the model before the arm sticks (at 0.25/s the periodic
+  evaluations looked better, 0.007 J against 0.014 J, but on the scenario's starts under
+  +20 % the arm stuck on 4 of 5 starts instead of 2); on ElasticArm 0.25/s, slower than
   the energy loop, so that an untrained policy's constant output does not drive the model
   to the edge of its range within an episode (at 1/s every ElasticArm training stayed
   worse than the base alone: eval energy_rmse 1.1-2.0 J against 0.59 J; at 0.25/s 0.07 J

@@ -168,7 +168,8 @@ def checked_floquet(set_state, step, section, x_star, dt, period_guess) -> Floqu
     if spread > JACOBIAN_TOLERANCE:
         check.update(passed=False, reason=(
             f"return map not differentiable at this orbit: largest multiplier {largest[0]:.3g} at delta "
-            f"{DELTAS[0]:g}, {largest[1]:.3g} at {DELTAS[1]:g} (stick-slip or sampled sign switches)"))
+            f"{DELTAS[0]:g}, {largest[1]:.3g} at {DELTAS[1]:g} "
+            "(stick-slip, sampled sign switches, a piecewise-linear policy)"))
     vectors = np.linalg.eig(first.jacobian)[1]
     dominant = np.real(vectors[:, np.argmax(np.abs(np.linalg.eigvals(first.jacobian)))])
     rate = _decay_rate(set_state, step, section, x_star, dominant / np.linalg.norm(dominant), dt, period_guess)
@@ -187,7 +188,9 @@ def checked_floquet(set_state, step, section, x_star, dt, period_guess) -> Floqu
 class _ClosedLoop:
     """A policy in an lc_envs environment as a stepped system on the plant state, with the
     policy's internal state (and a residual wrapper's base controller state) restored at
-    every ``set_state``."""
+    every ``set_state``. A residual in mode ``model`` adds its model correction w to the
+    state: it integrates the policy's output, a slow state of the closed loop that the plant
+    block alone would miss (the followed perturbation would then decay at another rate)."""
 
     def __init__(self, env, policy, seed: int):
         self.env, self.policy, self.seed = env, policy, seed
@@ -195,6 +198,12 @@ class _ClosedLoop:
         self.slices = {k: s for k, s in self.plant.obs_slices.items() if k != "H_d"}
         self.n_state = max(s.stop for s in self.slices.values())
         self.obs = None
+        self.with_correction = _wrapper_attr(env, "mode") == "model"
+
+    def state(self) -> np.ndarray:
+        """The plant state, and the model correction w of a residual in mode ``model``."""
+        x = self.plant.plant_state()
+        return np.append(x, self.env.get_wrapper_attr("model_correction")) if self.with_correction else x
 
     def freeze(self) -> None:
         """Record what ``set_state`` restores: the policy's state and the pending actions."""
@@ -208,19 +217,26 @@ class _ClosedLoop:
             options["pending_actions"] = self._pending
         if self._base_state is not None:
             options["base_state"] = self._base_state
+            if self.with_correction:
+                options["base_state"] = {**self._base_state, "model_correction": float(x[self.n_state])}
         self.obs, _ = self.env.reset(seed=self.seed, options=options)
         self.policy.load_state_dict(self._policy_state)
 
     def step(self) -> np.ndarray:
         self.obs, *_ = self.env.step(self.policy.act(self.obs))
-        return self.plant.plant_state()
+        return self.state()
+
+
+def _wrapper_attr(env, name: str):
+    try:
+        return env.get_wrapper_attr(name)
+    except AttributeError:
+        return None
 
 
 def _base_state_dict(env):
-    try:
-        return env.get_wrapper_attr("base_state_dict")()
-    except AttributeError:
-        return None
+    method = _wrapper_attr(env, "base_state_dict")
+    return None if method is None else method()
 
 
 def closed_loop_floquet(env, policy, settle_seconds: float, seed: int = 0,
@@ -264,13 +280,11 @@ def closed_loop_floquet(env, policy, settle_seconds: float, seed: int = 0,
         s_prev = s
     else:
         return None
-    x_star = plant.plant_state()
+    x_star = loop.state()
     loop.freeze()
     return checked_floquet(loop.set_state, loop.step, section, x_star, dt, orbit.period)
 
 
 def _action_repeat(env) -> int:
-    try:
-        return int(env.get_wrapper_attr("action_repeat"))
-    except AttributeError:
-        return 1
+    repeat = _wrapper_attr(env, "action_repeat")
+    return 1 if repeat is None else int(repeat)
