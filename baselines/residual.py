@@ -285,7 +285,7 @@ class ResidualAction(gym.Wrapper):
 
     def _base_failed(self, err: Exception):
         # the plant's own diverged-step info, so every key is there (NaN where no value exists)
-        info = self._plant._diverged_info(f"base controller failed at t={self._plant.time:.4f} s: {err}")
+        info = self._plant._diverged_info(f"diverged: base controller failed at t={self._plant.time:.4f} s: {err}")
         nan = float("nan")
         info.update(base_torque=np.full_like(self._high, nan), residual_torque=np.full_like(self._high, nan),
                     held_torque_sq_integral=nan, held_motor_work_pos=nan, held_peak_torque=nan)

@@ -5,6 +5,8 @@ periods, at most ``record_hz`` samples per second) and keeps, per sample: time [
 H_d [J], the constraint coordinates x, the link angles q [rad], the applied motor torques u
 [N m], the motor power uᵀω [W] and the kinetic-energy split ½ ẋᵀΛxẋ, ½ Λn v² [J] of the
 plant's (nominal) model. Effort integrals use every control step, not only the samples.
+A controller that finds no constrained minimum q̄_x(η) (a start far from the submanifold)
+ends the episode like a divergence, with the reason.
 """
 
 from __future__ import annotations
@@ -14,6 +16,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+
+from lc_envs.constrained_minimum import ConstrainedMinimumError
 
 __all__ = ["Trajectory", "rollout", "SERIES"]
 
@@ -87,7 +91,11 @@ def rollout(env, policy, seed: int | None, record_hz: float = 1000.0, progress=N
     sq, work, peak, total_reward = 0.0, 0.0, 0.0, 0.0
     steps, reason, t_prev = 0, None, info["time"]
     while True:
-        action = policy.act(obs)
+        try:
+            action = policy.act(obs)
+        except ConstrainedMinimumError as err:  # far from the submanifold: q̄_x(η) does not exist
+            reason = f"diverged: controller failed at t={info['time']:.4f} s: {err}"
+            break
         obs, reward, terminated, truncated, info = env.step(action)
         steps += 1
         total_reward += float(reward)

@@ -157,3 +157,34 @@ def test_an_arm_at_rest_on_the_orbit_has_not_reached_the_cycle():
     phase = ((t / orbit.period) % 1.0 * (len(orbit.q) - 1)).astype(int)  # moving along L_d
     moving = episode_metrics(trajectory(phase), {0.2: orbit})
     assert moving["period"] == pytest.approx(orbit.period, rel=0.01) and moving["cycle_reached"] == 1.0
+
+
+def test_a_controller_without_a_constrained_minimum_ends_the_episode_as_diverged(tmp_path):
+    """Far from the submanifold q̄_x(η) may not exist; the episode ends with the reason instead
+    of taking the run down (basin starts of 0.5 rad did)."""
+    import gymnasium as gym
+
+    from eval.metrics import episode_metrics
+    from eval.trajectory import rollout
+    from lc_envs.constrained_minimum import ConstrainedMinimumError
+
+    class FailsAtTick:
+        def __init__(self, base, tick):
+            self.base, self.tick, self.calls = base, tick, 0
+
+        def reset(self, obs):
+            self.base.reset(obs)
+
+        def act(self, obs):
+            self.calls += 1
+            if self.calls == self.tick:
+                raise ConstrainedMinimumError("no constrained minimum found from q0=[...]")
+            return self.base.act(obs)
+
+    from baselines import make_controller
+
+    env = gym.make(F, episode_seconds=1.0)
+    traj = rollout(env, FailsAtTick(make_controller("friction-lc", env), 50), 0)
+    assert traj.steps == 49 and traj.truncation_reason.startswith("diverged: controller failed at t=0.0490 s")
+    metrics = episode_metrics(traj)
+    assert metrics["diverged"] and metrics["energy_rmse"] is None
