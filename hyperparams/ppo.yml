@@ -14,6 +14,6 @@ lc_envs/ElasticArmResidual-v0: &residual
   gae_lambda: 0.95
   learning_rate: !!float 3e-4
   clip_range: 0.2
-  log_std_init: -2.0
-  policy_kwargs: "dict(net_arch=[64, 64])"
+  # a residual explores near zero: std exp(-2) ≈ 0.14 of the action range
+  policy_kwargs: "dict(net_arch=[64, 64], log_std_init=-2.0)"
 lc_envs/FrictionArmResidual-v0: *residual

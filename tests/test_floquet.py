@@ -55,7 +55,7 @@ def test_rigid_law_energy_multiplier_on_the_frictionless_arm():
     """FrictionArm without friction, rigid-lc: on the submanifold dH̃/dt = −K_H v² H̃, so one
     multiplier is exp(−K_H ∮ v² dt) along the reference orbit."""
     env = gym.make("lc_envs/FrictionArm-v0", viscous_friction=0.0, coulomb_friction=0.0, episode_seconds=1e4,
-                   control_dt=5e-4, physics_dt=5e-4)
+                   max_episode_steps=-1, control_dt=5e-4, physics_dt=5e-4)
     ctrl = make_controller("rigid-lc", env)
     result = closed_loop_floquet(env, ctrl, settle_seconds=6.0)
     orbit = env.unwrapped.task.reference_orbit(0.2)
@@ -68,12 +68,12 @@ def test_rigid_law_energy_multiplier_on_the_frictionless_arm():
 
 
 def test_no_multiplier_without_oscillation():
-    env = gym.make("lc_envs/FrictionArm-v0", H_d=0.0, episode_seconds=1e4)
+    env = gym.make("lc_envs/FrictionArm-v0", H_d=0.0, episode_seconds=1e4, max_episode_steps=-1)
     assert closed_loop_floquet(env, make_controller("friction-lc", env), settle_seconds=1.0) is None
 
 
 def _floquet(env_id, controller, settle, **env_kwargs):
-    env = gym.make(env_id, episode_seconds=1e4, initial_state="random", **env_kwargs)
+    env = gym.make(env_id, episode_seconds=1e4, max_episode_steps=-1, initial_state="random", **env_kwargs)
     return closed_loop_floquet(env, make_controller(controller, env), settle_seconds=settle, seed=0)
 
 
