@@ -202,7 +202,9 @@ class ResidualAction(gym.Wrapper):
 
     def residual_torque(self, action: np.ndarray, obs: np.ndarray) -> np.ndarray:
         """scale · r(a) [N m] for the plant state in ``obs``: added to the motor torques
-        (``torque``, ``nullspace``) or to the base's link torque (``link``, ``link_target``)."""
+        (``torque``, ``nullspace``) or to the base's link torque (``link``, ``link_target``);
+        mode ``model`` adds no torque of its own (:meth:`step` reports the difference its
+        model correction makes)."""
         if self.mode == "nullspace":
             n_row = self._plant.task.nullspace.projector(obs[self._plant.obs_slices["q"]])
             return (self.scale * float(action[0])) * n_row
@@ -224,12 +226,12 @@ class ResidualAction(gym.Wrapper):
         total, sq, work, peak = 0.0, 0.0, 0.0, 0.0
         dt = self._plant.dt
         for _ in range(self.action_repeat):
-            u_res = self.residual_torque(a, self._obs)
             try:
                 if self.mode == "model":
                     u_base, u = self._model_torque(self._w)
                     u_res = u - u_base
                 else:
+                    u_res = self.residual_torque(a, self._obs)
                     u_base = self._base_torque(u_res if through_base else None, target)
                     u = u_base if through_base else u_base + u_res
             except (ConstrainedMinimumError, ValueError) as err:
@@ -272,13 +274,15 @@ class ResidualAction(gym.Wrapper):
         self.base.load_state_dict({k: ours[k] + w * (theirs[k] - ours[k]) for k in ours})
         return u_base, u_base + w * (u_alt - u_base)
 
-    def model_energy(self, obs: np.ndarray) -> tuple[float, float]:
+    def model_energy(self, obs: np.ndarray, h_base: float | None = None) -> tuple[float, float]:
         """(H_w, ∂H_w/∂w) [J]: the energy that the base's law at the corrected model assigns to the
         plant state in ``obs`` (interpolated in w as the torque is) and its slope in w, in mode
         ``model``. Beside the plant's energy H, H_w − H measures what the corrected model still
         gets wrong and the slope says which way w should move: for a pure mass error,
-        (H_w − H) ∂H_w/∂w is the gradient of ½ (H_w − H)² in w."""
-        h_base = self.base.energy_estimate(obs)
+        (H_w − H) ∂H_w/∂w is the gradient of ½ (H_w − H)² in w. ``h_base``: the base's own
+        ``energy_estimate(obs)``, if the caller has it already."""
+        if h_base is None:
+            h_base = self.base.energy_estimate(obs)
         side = 1.0 if self._w >= 0.0 else -1.0
         slope = side * (self._alternates[self._w >= 0.0].energy_estimate(obs) - h_base)
         return h_base + self._w * slope, slope
@@ -359,9 +363,10 @@ class TaskFeatures(gym.Wrapper):
         parts = [obs, [info["H_tilde"]], info["x"], info["xdot"], [info["v"]]]
         if self._residual is not None:
             base = self._residual.base  # drawn anew at each reset under base_randomization
-            parts.append([base.energy_estimate(obs) - obs[self._h_d_index]])
+            h_base = base.energy_estimate(obs)
+            parts.append([h_base - obs[self._h_d_index]])
             if self._residual.mode == "model":
-                h_w, slope = self._residual.model_energy(obs)
+                h_w, slope = self._residual.model_energy(obs, h_base)
                 parts.append([self._residual.model_correction, h_w - info["H"], slope])
             if self._base_state:
                 parts += [np.ravel(v) for v in _public_state(base)]

@@ -13,6 +13,7 @@ from gymnasium.wrappers import RecordVideo
 
 from eval.plots import slug
 from eval.scenarios import Case
+from eval.trajectory import rollout
 from lc_envs.registration import make_env
 
 __all__ = ["record_video"]
@@ -35,14 +36,7 @@ def record_video(case: Case, seed: int, directory: Path, camera_name: str = "sid
     env = make_env(case.env_id, render_mode="rgb_array_list", camera_name=camera_name, **case.env_kwargs)
     env = RecordVideo(env, str(directory), episode_trigger=lambda _: True, name_prefix=name)
     try:
-        policy = make_policy(case, env)
-        policy.check_env(env)
-        obs, _ = env.reset(seed=seed)
-        policy.reset(obs)
-        done = False
-        while not done:
-            obs, _, terminated, truncated, _ = env.step(policy.act(obs))
-            done = terminated or truncated
+        rollout(env, make_policy(case, env), seed)
     finally:
         env.close()  # writes the file
     path = directory / f"{name}.mp4"

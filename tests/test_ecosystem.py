@@ -112,3 +112,13 @@ def test_rl_zoo3_trains_with_the_shipped_hyperparameters(algo, tmp_path):
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert "Loading hyperparameters from" in proc.stdout and f"{algo}.yml" in proc.stdout
     assert list(tmp_path.rglob("*.zip")), "rl-zoo3 saved no model"
+
+
+@pytest.mark.slow
+def test_lc_eval_video_writes_one_mp4_per_case(tmp_path):
+    done = subprocess.run([sys.executable, "-m", "eval.cli", "--env", "lc_envs/FrictionArm-v0", "--controller",
+                           "friction-lc", "--env-kwargs", '{"episode_seconds": 1.0}', "--episodes", "1",
+                           "--no-floquet", "--no-plots", "--video", "--out", str(tmp_path), "--quiet"],
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert (tmp_path / "videos" / "friction-lc.mp4").stat().st_size > 0
