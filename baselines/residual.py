@@ -26,6 +26,12 @@
     agent sets a rate, not w itself: the error is a constant of the episode that no single
     observation reveals, while its effects (the energy and constraint offsets) are visible,
     so a memoryless policy can act as a learned adaptation law, integrating them into w.
+  - ``"model_nullspace"``: ``"model"`` plus a second entry, a generalized force
+    scale · a[1] Nᵀ along the nullspace direction as in ``"nullspace"``. A model correction
+    acts through the base's law, and a base whose energy loop works through the motion (the
+    pumping torque of the rigid designs is proportional to v) exerts nothing on an arm that
+    friction holds at rest: no model corrects that. The nullspace force restarts it, without
+    touching the constraint.
 
   The base runs at every control tick; with ``action_repeat=k`` the residual is held for k
   ticks and their rewards are summed. ``a = 0`` reproduces the base controller bit for bit.
@@ -56,18 +62,21 @@ from lc_envs.constrained_minimum import ConstrainedMinimumError
 from lc_envs.registration import ELASTIC_ARM, FRICTION_ARM, check_episode_steps, make_env, residual_id
 from lc_envs.validation import as_scalar
 
-__all__ = ["MODES", "RESIDUAL_BASES", "RESIDUAL_DEFAULTS", "ResidualAction", "TaskFeatures", "make_residual_env"]
+__all__ = ["MODEL_MODES", "MODES", "RESIDUAL_BASES", "RESIDUAL_DEFAULTS", "ResidualAction", "TaskFeatures",
+           "make_residual_env"]
 
 #: the residual's action spaces (module docstring)
-MODES = ("torque", "nullspace", "link", "link_target", "model")
-_BASE_MODES = ("link", "link_target", "model")
+MODES = ("torque", "nullspace", "link", "link_target", "model", "model_nullspace")
+_BASE_MODES = ("link", "link_target", "model", "model_nullspace")
+#: the modes that correct the base's model masses
+MODEL_MODES = ("model", "model_nullspace")
 
 #: default base controller and residual scale [N m] per plant and mode
 RESIDUAL_BASES = {
     ELASTIC_ARM: {"base": "elastic-lc", "scale": {"torque": 20.0, "nullspace": 20.0, "link": 5.0, "link_target": 5.0,
-                                                  "model": 1.0}},
+                                                  "model": 1.0, "model_nullspace": 20.0}},
     FRICTION_ARM: {"base": "friction-lc", "scale": {"torque": 2.0, "nullspace": 2.0, "link": 2.0, "link_target": 2.0,
-                                                    "model": 1.0}},
+                                                    "model": 1.0, "model_nullspace": 2.0}},
 }
 
 
@@ -79,14 +88,17 @@ class ResidualAction(gym.Wrapper):
         base: registry name of the base controller, a controller instance, or ``"none"``
             (no base: u = scale · a, reinforcement learning from scratch; modes ``torque``
             and ``nullspace`` only).
-        scale: residual torque at |a| = 1 [N m] (> 0; unused by ``model``).
+        scale: residual torque at |a| = 1 [N m] (> 0; unused by ``model``; the nullspace force
+            of ``model_nullspace``).
         mode: one of :data:`MODES`.
         action_repeat: control ticks per agent step (the residual is held, the base is not).
         base_kwargs: options for the base controller (:func:`baselines.make_controller`).
         target_scale: relative shift of the base's energy target at |a[-1]| = 1
             (``link_target``; in (0, 1]).
-        model_scale: relative change of the base's model masses at |w| = 1 (``model``; in (0, 0.9]).
-        model_rate: rate of the model correction w at |a| = 1 [1/s] (``model``; > 0).
+        model_scale: relative change of the base's model masses at |w| = 1 (``model`` and
+            ``model_nullspace``; in (0, 0.9]).
+        model_rate: rate of the model correction w at |a[0]| = 1 [1/s] (``model`` and
+            ``model_nullspace``; > 0).
         base_randomization: base options drawn uniformly at each reset, name -> (low, high),
             e.g. ``{"model_mass_scale": (0.85, 1.15)}`` (needs a base given by name).
     """
@@ -126,8 +138,8 @@ class ResidualAction(gym.Wrapper):
             raise ValueError(f"base must be a controller name, a controller or 'none', got {base!r}")
         if self.base is None and mode in _BASE_MODES:
             raise ValueError(f"mode {mode!r} acts through a base controller; base='none' takes 'torque' or 'nullspace'")
-        if mode == "model" and self._base_name is None:
-            raise ValueError("mode 'model' builds the base at other mass scales: give the base by name")
+        if mode in MODEL_MODES and self._base_name is None:
+            raise ValueError(f"mode {mode!r} builds the base at other mass scales: give the base by name")
         self._alternates: tuple[AnalyticController, AnalyticController] | None = None
         self.base_randomization = _check_randomization(base_randomization, self._base_kwargs)
         self._rng = np.random.default_rng()
@@ -136,7 +148,8 @@ class ResidualAction(gym.Wrapper):
         self._low = -self._high
         self._h_d_index = self._plant.obs_slices["H_d"].start
         n = self._plant.action_space.shape[0]
-        size = {"torque": n, "nullspace": 1, "link": n, "link_target": n + 1, "model": 1}[mode]
+        size = {"torque": n, "nullspace": 1, "link": n, "link_target": n + 1, "model": 1,
+                "model_nullspace": 2}[mode]
         self.action_space = spaces.Box(-1.0, 1.0, shape=(size,), dtype=np.float32)
         self._obs: np.ndarray | None = None
         self._w = 0.0
@@ -144,7 +157,7 @@ class ResidualAction(gym.Wrapper):
 
     @property
     def model_correction(self) -> float:
-        """The model correction w of mode ``model`` (0 in the other modes)."""
+        """The model correction w of modes ``model`` and ``model_nullspace`` (0 in the others)."""
         return self._w
 
     @property
@@ -175,7 +188,7 @@ class ResidualAction(gym.Wrapper):
             kwargs = {**kwargs, **drawn}
             self.base = make_controller(self._base_name, self.env, **kwargs)
             info = dict(info, base_kwargs=drawn)
-        if self.mode == "model" and (self._alternates is None or self.base_randomization):
+        if self.mode in MODEL_MODES and (self._alternates is None or self.base_randomization):
             s = np.asarray(kwargs.get("model_mass_scale", 1.0), dtype=float)
             self._alternates = tuple(
                 make_controller(self._base_name, self.env,
@@ -192,22 +205,22 @@ class ResidualAction(gym.Wrapper):
 
     def base_state_dict(self) -> dict[str, np.ndarray] | None:
         """A copy of the base controller's internal state (None without a base), with the
-        model correction w in mode ``model``."""
+        model correction w in the model modes."""
         if self.base is None:
             return None
         state = self.base.state_dict()
-        if self.mode == "model":
+        if self.mode in MODEL_MODES:
             state["model_correction"] = self._w
         return state
 
     def residual_torque(self, action: np.ndarray, obs: np.ndarray) -> np.ndarray:
         """scale · r(a) [N m] for the plant state in ``obs``: added to the motor torques
         (``torque``, ``nullspace``) or to the base's link torque (``link``, ``link_target``);
-        mode ``model`` adds no torque of its own (:meth:`step` reports the difference its
-        model correction makes)."""
-        if self.mode == "nullspace":
+        mode ``model`` adds no torque of its own, ``model_nullspace`` its nullspace force
+        (:meth:`step` reports the difference the model correction makes as well)."""
+        if self.mode in ("nullspace", "model_nullspace"):
             n_row = self._plant.task.nullspace.projector(obs[self._plant.obs_slices["q"]])
-            return (self.scale * float(action[0])) * n_row
+            return (self.scale * float(action[-1])) * n_row
         if self.mode == "model":
             return np.zeros_like(self._high)
         return self.scale * action[:len(self._high)]
@@ -221,14 +234,17 @@ class ResidualAction(gym.Wrapper):
         a = np.clip(a, -1.0, 1.0)
         through_base = self.mode in _BASE_MODES
         target = 1.0 + self.target_scale * float(a[-1]) if self.mode == "link_target" else None
-        if self.mode == "model":
+        model_mode = self.mode in MODEL_MODES
+        if model_mode:
             self._w = min(max(self._w + self._dw * float(a[0]), -1.0), 1.0)
         total, sq, work, peak = 0.0, 0.0, 0.0, 0.0
         dt = self._plant.dt
         for _ in range(self.action_repeat):
             try:
-                if self.mode == "model":
+                if model_mode:
                     u_base, u = self._model_torque(self._w)
+                    if self.mode == "model_nullspace":
+                        u = u + self.residual_torque(a, self._obs)
                     u_res = u - u_base
                 else:
                     u_res = self.residual_torque(a, self._obs)
@@ -316,7 +332,8 @@ def _check_randomization(spec: dict[str, Any] | None, fixed: dict[str, Any]) -> 
 
 
 class TaskFeatures(gym.Wrapper):
-    """Observation = [plant state, H_d, H̃, x, ẋ, v, H̃_base (, w, H_w − H, ∂H_w/∂w)] (+ the base's state).
+    """Observation = [plant state, H_d, H̃, x, ẋ, v, H̃_base (, w, H_w − H, ∂H_w/∂w, (H_w − H) ∂H_w/∂w)]
+    (+ the base's state).
 
     H̃, x, ẋ and v come from the environment's ``info``: exact plant quantities even with
     observation noise. H̃_base is the base controller's own energy error, the energy its
@@ -324,7 +341,9 @@ class TaskFeatures(gym.Wrapper):
     error the two energy errors differ, and their difference is what the base gets wrong.
     It is there when a :class:`ResidualAction` with a base is inside. In mode ``model`` the
     residual's model correction w follows, with the energy error of the corrected model
-    H_w − H and its slope in w (:meth:`ResidualAction.model_energy`). ``obs_slices`` of the
+    H_w − H, its slope in w (:meth:`ResidualAction.model_energy`) and their product, the
+    gradient of ½ (H_w − H)² in w: the direction an adaptation law moves w in, which a small
+    network would otherwise have to learn as a product of two inputs. ``obs_slices`` of the
     result names the new parts.
 
     Args:
@@ -349,8 +368,8 @@ class TaskFeatures(gym.Wrapper):
         sizes = [("H_tilde", 1), ("x", m), ("xdot", m), ("v", 1)]
         if self._residual is not None:
             sizes.append(("H_tilde_base", 1))
-            if self._residual.mode == "model":
-                sizes += [("model_correction", 1), ("H_model_error", 1), ("H_model_slope", 1)]
+            if self._residual.mode in MODEL_MODES:
+                sizes += [("model_correction", 1), ("H_model_error", 1), ("H_model_slope", 1), ("H_model_gradient", 1)]
         if self._base_state:
             sizes.append(("base_state", sum(np.size(v) for v in _public_state(self._residual.base))))
         start = n_obs
@@ -365,9 +384,10 @@ class TaskFeatures(gym.Wrapper):
             base = self._residual.base  # drawn anew at each reset under base_randomization
             h_base = base.energy_estimate(obs)
             parts.append([h_base - obs[self._h_d_index]])
-            if self._residual.mode == "model":
+            if self._residual.mode in MODEL_MODES:
                 h_w, slope = self._residual.model_energy(obs, h_base)
-                parts.append([self._residual.model_correction, h_w - info["H"], slope])
+                error = h_w - info["H"]
+                parts.append([self._residual.model_correction, error, slope, error * slope])
             if self._base_state:
                 parts += [np.ravel(v) for v in _public_state(base)]
         return np.concatenate(parts).astype(np.float64)

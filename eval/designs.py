@@ -29,11 +29,19 @@ Why the residuals look as they do (docs/designs.md has the evidence):
   to the edge of its range within an episode (at 1/s every ElasticArm training stayed
   worse than the base alone: eval energy_rmse 1.1-2.0 J against 0.59 J; at 0.25/s 0.07 J
   after 10,000 steps).
+- friction-lc + residual, mode ``model_nullspace``: the model correction as above, and a
+  force along the nullspace direction. friction-lc stalls from some starts (the arm stops
+  below H_d before π̂ has learned the friction, and its pumping torque is proportional to v):
+  at rest there is no energy signal for a model correction and no torque along the orbit,
+  so a model correction alone cannot restart the arm (test
+  ``test_model_nullspace_residual_restarts_an_arm_at_rest``); the nullspace force can,
+  without touching the constraint.
 - rigid-lc + residual, mode ``nullspace``: rigid-lc's shortfall is friction it does not
   compensate, which drains energy along the orbit; a generalized force along the nullspace
   direction puts energy back without touching the constraint.
 - observation: the plant state, H_d, the task features (H̃, x, ẋ, v), the base's own energy
-  error H̃_base, the model correction w and the base's dynamic state (η, η̇, q̄ of
+  error H̃_base, the model correction w with the corrected model's energy error, its slope
+  in w and their product (the gradient of ½ (H_w − H)² in w), and the base's dynamic state (η, η̇, q̄ of
   elastic-lc; s_d, σ, π̂ of friction-lc).
 - training: domain randomization over the base's model masses (uniform, a little wider than
   the conditions evaluated), seeded random starts, 10 s episodes, the agent at 100 Hz; the
@@ -90,10 +98,14 @@ _TIMESTEPS = 60_000
 #: rewards that weigh the errors a residual should remove: the base's typical error ~ 1 per tick
 _ELASTIC_REWARD = {"energy_weight": 16.0, "constraint_weight": 2500.0}
 _FRICTION_REWARD = {"energy_weight": 400.0, "effort_weight": 1e-5}
+#: a Cauchy loss of the energy error (σ = 5 mJ): near the cycle as the quadratic with weight
+#: 4e4, beyond σ logarithmic, so that the random start's transient does not swamp the reward
+#: of the last millijoules (with the quadratic reward the residual's error stayed 5-20x larger)
+_FRICTION_PRECISION_REWARD = {"energy_weight": 4e4, "energy_reward_scale": 0.005, "effort_weight": 1e-5}
 _ELASTIC_RESIDUAL = {"mode": "model", "model_scale": 0.15, "model_rate": 0.25, "base_state": True,
                      "base_randomization": {"model_mass_scale": [0.88, 1.12]}, **_ELASTIC_REWARD}
-_FRICTION_RESIDUAL = {"mode": "model", "model_scale": 0.2, "model_rate": 1.0, "base_state": True,
-                      "base_randomization": {"model_mass_scale": [0.95, 1.25]}, **_FRICTION_REWARD}
+_FRICTION_RESIDUAL = {"mode": "model_nullspace", "scale": 2.0, "model_scale": 0.2, "model_rate": 1.0, "base_state": True,
+                      "base_randomization": {"model_mass_scale": [0.95, 1.25]}, **_FRICTION_PRECISION_REWARD}
 
 POLICIES: dict[str, PolicySpec] = {
     "elastic-lc-residual": PolicySpec(residual_id(ELASTIC_ARM), {"base": "elastic-lc", **_ELASTIC_RESIDUAL},

@@ -45,6 +45,8 @@ from typing import Any
 
 import numpy as np
 
+from baselines.residual import MODEL_MODES
+
 __all__ = ["DELTAS", "FloquetResult", "closed_loop_floquet", "return_map_jacobian"]
 
 #: perturbation sizes of the two Jacobians (state units: rad, rad/s)
@@ -188,7 +190,7 @@ def checked_floquet(set_state, step, section, x_star, dt, period_guess) -> Floqu
 class _ClosedLoop:
     """A policy in an lc_envs environment as a stepped system on the plant state, with the
     policy's internal state (and a residual wrapper's base controller state) restored at
-    every ``set_state``. A residual in mode ``model`` adds its model correction w to the
+    every ``set_state``. A residual in a model mode adds its model correction w to the
     state: it integrates the policy's output, a slow state of the closed loop that the plant
     block alone would miss (the followed perturbation would then decay at another rate)."""
 
@@ -198,10 +200,10 @@ class _ClosedLoop:
         self.slices = {k: s for k, s in self.plant.obs_slices.items() if k != "H_d"}
         self.n_state = max(s.stop for s in self.slices.values())
         self.obs = None
-        self.with_correction = _wrapper_attr(env, "mode") == "model"
+        self.with_correction = _wrapper_attr(env, "mode") in MODEL_MODES
 
     def state(self) -> np.ndarray:
-        """The plant state, and the model correction w of a residual in mode ``model``."""
+        """The plant state, and the model correction w of a residual in a model mode."""
         x = self.plant.plant_state()
         return np.append(x, self.env.get_wrapper_attr("model_correction")) if self.with_correction else x
 

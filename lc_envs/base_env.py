@@ -86,6 +86,11 @@ class EnvConfig:
         energy_weight: reward weight of H̃² [1/J²].
         constraint_weight: reward weight of ‖x‖² [1/(unit of x)²].
         effort_weight: reward weight of ‖u‖² [1/(N m)²].
+        energy_reward_scale: σ_H [J] of a Cauchy loss for the energy term: the weight then
+            multiplies σ_H² log(1 + H̃²/σ_H²) instead of H̃² (the same near zero, logarithmic
+            beyond σ_H, so that the large errors of a transient do not swamp the reward of
+            the precision near the cycle); None: quadratic.
+        constraint_reward_scale: σ_x [units of x] of the same loss for ‖x‖²; None: quadratic.
         torque_limit: motor torque limit [N m], one number or one per motor.
         max_joint_velocity: any |q̇| or motor speed above it [rad/s] counts as divergence.
         obs_noise: standard deviation of Gaussian noise added to the plant-state part of each
@@ -104,6 +109,8 @@ class EnvConfig:
     energy_weight: float = 1.0
     constraint_weight: float = 100.0
     effort_weight: float = 1e-5
+    energy_reward_scale: float | None = None
+    constraint_reward_scale: float | None = None
     torque_limit: float | list = 500.0
     max_joint_velocity: float = 200.0
     obs_noise: float = 0.0
@@ -129,6 +136,9 @@ class EnvConfig:
         self.reset_noise_scale = as_scalar(self.reset_noise_scale, "reset_noise_scale", low=0.0)
         for name in ("energy_weight", "constraint_weight", "effort_weight"):
             setattr(self, name, as_scalar(getattr(self, name), name, low=0.0))
+        for name in ("energy_reward_scale", "constraint_reward_scale"):
+            if getattr(self, name) is not None:
+                setattr(self, name, as_scalar(getattr(self, name), name, low=0.0, low_inclusive=False))
         self.max_joint_velocity = as_scalar(self.max_joint_velocity, "max_joint_velocity", low=0.0, low_inclusive=False)
         self.obs_noise = as_scalar(self.obs_noise, "obs_noise", low=0.0)
         self.action_delay = as_integer(self.action_delay, "action_delay (control periods)", low=0)
@@ -417,8 +427,8 @@ class LimitCycleEnv(MujocoEnv):
             "xdot": xdot,
             "v": v,
             "motor_power": float(u.dot(qvel[self._motor_index])),
-            "reward_energy": -cfg.energy_weight * h_tilde * h_tilde,
-            "reward_constraint": -cfg.constraint_weight * float(x.dot(x)),
+            "reward_energy": -cfg.energy_weight * _loss(h_tilde * h_tilde, cfg.energy_reward_scale),
+            "reward_constraint": -cfg.constraint_weight * _loss(float(x.dot(x)), cfg.constraint_reward_scale),
             "reward_effort": -cfg.effort_weight * float(u.dot(u)),
             "diverged": False,
         }
@@ -466,6 +476,13 @@ class LimitCycleEnv(MujocoEnv):
                 adr, is_vel = self._state_address(key)
                 index[sl] = adr + (nq if is_vel else 0)
         return index
+
+
+def _loss(square: float, scale: float | None) -> float:
+    """The squared error itself, or its Cauchy loss σ² log(1 + e²/σ²) with σ = ``scale``."""
+    if scale is None:
+        return square
+    return scale * scale * math.log1p(square / (scale * scale))
 
 
 def _as_slice(index: np.ndarray) -> slice | np.ndarray:

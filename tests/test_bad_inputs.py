@@ -54,6 +54,8 @@ MAKE = [
     (F, {"action_delay": True}, ValueError, "action_delay"),
     (F, {"action_delay": -1}, ValueError, "action_delay"),
     (F, {"energy_weight": -1.0}, ValueError, "energy_weight"),
+    (F, {"energy_reward_scale": 0.0}, ValueError, "energy_reward_scale"),
+    (F, {"constraint_reward_scale": -1.0}, ValueError, "constraint_reward_scale"),
     (F, {"pushes": [{"time": 1.0}]}, ValueError, "joint_impulse"),
     (F, {"pushes": [{"time": 1.0, "site": "nowhere", "impulse": [0, 0, 1]}]}, ValueError, "unknown site"),
     (F, {"pushes": ["push"]}, ValueError, "pushes"),

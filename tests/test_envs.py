@@ -43,6 +43,26 @@ def test_info_terms_and_reward(env):
     np.testing.assert_allclose(info["motor_power"], action.astype(float) @ env.motor_velocity())
 
 
+@pytest.mark.parametrize("scales", [(None, None), (0.01, 0.001)])
+def test_reward_terms_are_the_weighted_losses_of_the_errors(env_id, scales):
+    """Quadratic without a scale; with one the Cauchy loss σ² log(1 + e²/σ²): below the quadratic,
+    equal to it to first order near zero, and (from the paper start, H̃ and x far above σ)
+    orders of magnitude below it."""
+    sigma_h, sigma_x = scales
+    env = gym.make(env_id, energy_weight=2.0, constraint_weight=3.0, energy_reward_scale=sigma_h,
+                   constraint_reward_scale=sigma_x)
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(np.zeros(env.action_space.shape))
+    e2, x2 = info["H_tilde"] ** 2, float(info["x"] @ info["x"])
+    if sigma_h is None:
+        assert info["reward_energy"] == pytest.approx(-2.0 * e2)
+        assert info["reward_constraint"] == pytest.approx(-3.0 * x2)
+        return
+    assert info["reward_energy"] == pytest.approx(-2.0 * sigma_h**2 * np.log1p(e2 / sigma_h**2))
+    assert info["reward_constraint"] == pytest.approx(-3.0 * sigma_x**2 * np.log1p(x2 / sigma_x**2))
+    assert -info["reward_energy"] < 0.1 * 2.0 * e2 and -info["reward_constraint"] < 0.1 * 3.0 * x2
+
+
 def test_seeding_is_deterministic(env_id):
     def rollout(seed):
         env = gym.make(env_id, initial_state="random")

@@ -29,7 +29,7 @@ def _states(env, policy_action, steps):
 
 
 @pytest.mark.parametrize("rid", RESIDUAL_IDS)
-@pytest.mark.parametrize("mode", ["torque", "nullspace", "link", "link_target", "model"])
+@pytest.mark.parametrize("mode", ["torque", "nullspace", "link", "link_target", "model", "model_nullspace"])
 def test_zero_residual_reproduces_the_base_bit_for_bit(rid, mode):
     plant_id = rid.replace("Residual-v0", "-v0")
     residual = gym.make(rid, mode=mode, action_repeat=1)
@@ -198,6 +198,53 @@ def test_model_correction_integrates_the_rate_and_travels_with_the_base_state():
     assert env.get_wrapper_attr("model_correction") == 0.0
     env.reset(seed=0, options={"base_state": state})
     assert env.get_wrapper_attr("model_correction") == 1.0
+
+
+def _adapt(env, seed: int, gain: float, pump: bool, steps: int = 1000) -> tuple[float, float]:
+    """Run an adaptation law made of the observation alone: ẇ ∝ −gain · (H_w − H) ∂H_w/∂w, and with
+    ``pump`` a nullspace force sign(v) while H is more than 10 % below H_d. (final w, energy_rmse)."""
+    sl = env.get_wrapper_attr("obs_slices")
+    obs, _ = env.reset(seed=seed)
+    h = []
+    for _ in range(steps):
+        a = [-gain * obs[sl["H_model_gradient"]][0]]
+        if pump:
+            low = obs[sl["H_tilde"]][0] < -0.1 * obs[sl["H_d"]][0]
+            a.append(float(np.sign(obs[sl["v"]][0])) if low else 0.0)
+        obs, _, _, _, info = env.step(np.clip(a, -1.0, 1.0).astype(np.float32))
+        h.append(info["H_tilde"])
+    return float(obs[sl["model_correction"]][0]), float(np.sqrt(np.mean(np.square(h[-200:]))))
+
+
+@pytest.mark.parametrize("seed", [1, 3])
+def test_model_gradient_feature_points_to_the_exact_correction(seed):
+    """(H_w − H) ∂H_w/∂w is the gradient of ½ (H_w − H)² in w: descending it drives w to the exact
+    correction (1/1.2 − 1)/0.2 of a +20 % mass model; ascending it (the wrong sign) drives w away."""
+    w_exact = (1 / 1.2 - 1) / 0.2
+    results = {}
+    for label, gain in (("descent", 1000.0), ("ascent", -1000.0)):
+        env = gym.make("lc_envs/FrictionArmResidual-v0", mode="model", base_kwargs={"model_mass_scale": 1.2})
+        results[label] = _adapt(env, seed, gain, pump=False)
+    w, energy = results["descent"]
+    assert w == pytest.approx(w_exact, abs=0.01) and energy < 0.005
+    w, energy = results["ascent"]
+    assert w > 0.2 and energy > 0.05
+
+
+def test_model_nullspace_residual_restarts_an_arm_at_rest():
+    """On seed 0 friction-lc with masses +20 % lets friction stop the arm below H_d before the model
+    correction has learned anything (no motion: no gradient, and the base's pumping torque is ∝ v).
+    The nullspace force of mode model_nullspace pumps energy in with sign(v) and the correction then
+    converges; the model correction alone (mode model, same law) stays stuck."""
+    w_exact = (1 / 1.2 - 1) / 0.2
+    results = {}
+    for mode in ("model", "model_nullspace"):
+        env = gym.make("lc_envs/FrictionArmResidual-v0", mode=mode, base_kwargs={"model_mass_scale": 1.2})
+        results[mode] = _adapt(env, 0, 1000.0, pump=mode == "model_nullspace")
+    w, energy = results["model"]
+    assert abs(w - w_exact) > 0.3 and energy > 0.1
+    w, energy = results["model_nullspace"]
+    assert w == pytest.approx(w_exact, abs=0.01) and energy < 0.03
 
 
 def test_base_randomization_is_seeded_and_rebuilds_the_base():
