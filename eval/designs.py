@@ -22,9 +22,9 @@ Why the residuals look as they do (docs/designs.md has the evidence):
   TD3, 100,000 steps).
 - scale: model_scale covers the masses evaluated (0.9-1.1 on ElasticArm with ±15 %, 1.2 on
   FrictionArm with ±20 %). model_rate: on FrictionArm 1/s, w crosses its range in a second,
-  fast enough to correct the model before the arm sticks (at 0.25/s the periodic
-  evaluations looked better, 0.007 J against 0.014 J, but on the scenario's starts under
-  +20 % the arm stuck on 4 of 5 starts instead of 2); on ElasticArm 0.25/s, slower than
+  fast enough to correct the model before the arm sticks (with the earlier ``model``-mode
+  residual at 0.25/s the periodic evaluations looked better, 0.007 J against 0.014 J, but on
+  the scenario's starts under +20 % the arm stuck on 4 of 5 starts instead of 2); on ElasticArm 0.25/s, slower than
   the energy loop, so that an untrained policy's constant output does not drive the model
   to the edge of its range within an episode (at 1/s every ElasticArm training stayed
   worse than the base alone: eval energy_rmse 1.1-2.0 J against 0.59 J; at 0.25/s 0.07 J
@@ -41,8 +41,11 @@ Why the residuals look as they do (docs/designs.md has the evidence):
   direction puts energy back without touching the constraint.
 - observation: the plant state, H_d, the task features (H̃, x, ẋ, v), the base's own energy
   error H̃_base, the model correction w with the corrected model's energy error, its slope
-  in w and their product (the gradient of ½ (H_w − H)² in w), and the base's dynamic state (η, η̇, q̄ of
-  elastic-lc; s_d, σ, π̂ of friction-lc).
+  in w and their product (the gradient of ½ (H_w − H)² in w), and the base's dynamic state
+  (η, η̇, q̄ of elastic-lc; s_d, σ, π̂ of friction-lc).
+- rewards: quadratic in the errors on ElasticArm; the Cauchy loss of the energy error for
+  friction-lc's residual, which near the cycle is the quadratic and beyond σ logarithmic, so
+  that the random start's transient does not swamp the reward of the last millijoules.
 - training: domain randomization over the base's model masses (uniform, a little wider than
   the conditions evaluated), seeded random starts, 10 s episodes, the agent at 100 Hz; the
   shipped model is the best periodic evaluation (seeds 10000+, never those of the scenarios).
