@@ -292,8 +292,8 @@ class ResidualAction(gym.Wrapper):
 
     def model_energy(self, obs: np.ndarray, h_base: float | None = None) -> tuple[float, float]:
         """(H_w, ∂H_w/∂w) [J]: the energy that the base's law at the corrected model assigns to the
-        plant state in ``obs`` (interpolated in w as the torque is) and its slope in w, in mode
-        ``model``. Beside the plant's energy H, H_w − H measures what the corrected model still
+        plant state in ``obs`` (interpolated in w as the torque is) and its slope in w, in the
+        model modes. Beside the plant's energy H, H_w − H measures what the corrected model still
         gets wrong and the slope says which way w should move: for a pure mass error,
         (H_w − H) ∂H_w/∂w is the gradient of ½ (H_w − H)² in w. ``h_base``: the base's own
         ``energy_estimate(obs)``, if the caller has it already."""
@@ -339,7 +339,7 @@ class TaskFeatures(gym.Wrapper):
     observation noise. H̃_base is the base controller's own energy error, the energy its
     model assigns to the observed state (with its internal state) minus H_d: under a model
     error the two energy errors differ, and their difference is what the base gets wrong.
-    It is there when a :class:`ResidualAction` with a base is inside. In mode ``model`` the
+    It is there when a :class:`ResidualAction` with a base is inside. In the model modes the
     residual's model correction w follows, with the energy error of the corrected model
     H_w − H, its slope in w (:meth:`ResidualAction.model_energy`) and their product, the
     gradient of ½ (H_w − H)² in w: the direction an adaptation law moves w in, which a small

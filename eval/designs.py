@@ -24,10 +24,10 @@ Why the residuals look as they do (docs/designs.md has the evidence):
   FrictionArm with ±20 %). model_rate: on FrictionArm 1/s, w crosses its range in a second,
   fast enough to correct the model before the arm sticks (with the earlier ``model``-mode
   residual at 0.25/s the periodic evaluations looked better, 0.007 J against 0.014 J, but on
-  the scenario's starts under +20 % the arm stuck on 4 of 5 starts instead of 2); on ElasticArm 0.25/s, slower than
-  the energy loop, so that an untrained policy's constant output does not drive the model
-  to the edge of its range within an episode (at 1/s every ElasticArm training stayed
-  worse than the base alone: eval energy_rmse 1.1-2.0 J against 0.59 J; at 0.25/s 0.07 J
+  the scenario's starts under +20 % the arm stuck on 4 of 5 starts instead of 2); on
+  ElasticArm 0.25/s, slower than the energy loop, so that an untrained policy's constant
+  output does not drive the model to the edge of its range within an episode (at 1/s every
+  ElasticArm training stayed worse than the base alone: eval energy_rmse 1.1-2.0 J against 0.59 J; at 0.25/s 0.07 J
   after 10,000 steps).
 - friction-lc + residual, mode ``model_nullspace``: the model correction as above, and a
   force along the nullspace direction. friction-lc stalls from some starts (the arm stops
@@ -103,7 +103,8 @@ _ELASTIC_REWARD = {"energy_weight": 16.0, "constraint_weight": 2500.0}
 _FRICTION_REWARD = {"energy_weight": 400.0, "effort_weight": 1e-5}
 #: a Cauchy loss of the energy error (σ = 5 mJ): near the cycle as the quadratic with weight
 #: 4e4, beyond σ logarithmic, so that the random start's transient does not swamp the reward
-#: of the last millijoules (with the quadratic reward the residual's error stayed 5-20x larger)
+#: of the last millijoules (with the quadratic reward the periodic evaluations of the same
+#: training were 0.019-0.07 J, with this loss 0.006-0.009 J)
 _FRICTION_PRECISION_REWARD = {"energy_weight": 4e4, "energy_reward_scale": 0.005, "effort_weight": 1e-5}
 _ELASTIC_RESIDUAL = {"mode": "model", "model_scale": 0.15, "model_rate": 0.25, "base_state": True,
                      "base_randomization": {"model_mass_scale": [0.88, 1.12]}, **_ELASTIC_REWARD}
