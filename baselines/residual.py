@@ -1,7 +1,7 @@
 """Residual-action and task-feature wrappers, for learning on top of the analytic controllers.
 
 - :class:`ResidualAction`: the agent's action a ∈ [−1, 1]ᵏ corrects an analytic base
-  controller. Four modes, for four ways a base can fall short:
+  controller. Eight modes, for the ways a base can fall short:
 
   - ``"torque"``: u = u_base + scale · a, one entry per motor;
   - ``"nullspace"``: u = u_base + scale · a Nᵀ, one entry: a generalized force along the
@@ -32,16 +32,36 @@
     pumping torque of the rigid designs is proportional to v) exerts nothing on an arm that
     friction holds at rest: no model corrects that. The nullspace force restarts it, without
     touching the constraint.
+  - ``"model_adaptive"``: the model correction of ``"model"``, moved by an adaptation law
+    whose gain the agent sets: ẇ = −γ (1 + a) (H_w − H) S / (S² + (model_scale H_d)²), with
+    γ = model_gain, H_w the corrected model's energy of the plant state and S = ∂H_w/∂w
+    (:meth:`ResidualAction.model_energy`); no adaptation while H_d ≤ 0. The law descends
+    ½ (H_w − H)², normalized: where H_w is linear in w, H_w − H = S (w − w*) with w* the
+    correction that makes the model right, and w − w* decays at the rate γ (1 + a) S² / (S² +
+    (model_scale H_d)²) ≤ 2γ, whatever the energy (for a uniform mass error H_w is linear in
+    w on FrictionArm, and on ElasticArm up to its U(q̄), which moves with the masses). a = −1
+    is the base alone, a = 0 the law at gain γ, a = 1 at 2γ. Where the model is right, H_w =
+    H at w = 0 and w stays 0 whatever the agent does: the base, bit for bit.
+  - ``"model_adaptive_nullspace"``: ``"model_adaptive"`` plus the nullspace force of
+    ``"model_nullspace"``, scale · dz(a[1]) Nᵀ, through a dead zone dz of half-width
+    :data:`NULLSPACE_DEADZONE` (dz(a) = sign(a) max(|a| − δ, 0) / (1 − δ)): a policy's output
+    near zero is not exactly zero, and on an arm whose base is exact the smallest steady force
+    is an error; inside the dead zone it is none.
 
   The base runs at every control tick; with ``action_repeat=k`` the residual is held for k
-  ticks and their rewards are summed. ``a = 0`` reproduces the base controller bit for bit.
-  ``base_randomization`` draws base options anew at every reset (domain randomization over
+  ticks and their rewards are summed: the motion is the same as at ``action_repeat=1`` with
+  the action held by the caller for k steps (the model correction too moves at every tick).
+  ``a = 0`` reproduces the base controller bit for bit (in the adaptive modes: ``a[0] = −1``,
+  or every ``a[0]`` where the base's model is right, with ``model_adaptive_nullspace``'s
+  force inside its dead zone). ``base_randomization`` draws base options anew at every reset (domain randomization over
   the base's model error, from a generator seeded by ``reset(seed=...)``). A base that fails
   (no constrained minimum, non-finite torques) ends the episode with ``truncated=True`` and
   the reason in ``info``.
 - :class:`TaskFeatures`: appends the task features (H̃, x, ẋ, v) to the observation (which
   already holds the plant state and H_d), the base's own energy error (the energy its model
   assigns to the state, minus H_d) and optionally the base controller's internal state.
+- :class:`ZeroResidual`: the policy a ≡ 0, for evaluating what a residual environment does
+  without an agent (the base alone; in the adaptive modes the base with its adaptation law).
 - :func:`make_residual_env`: the registered ``lc_envs/ElasticArmResidual-v0`` and
   ``lc_envs/FrictionArmResidual-v0`` (each plant with its analytic base; the ids are
   registered by :mod:`lc_envs.registration` with a string entry point to this function).
@@ -62,21 +82,27 @@ from lc_envs.constrained_minimum import ConstrainedMinimumError
 from lc_envs.registration import ELASTIC_ARM, FRICTION_ARM, check_episode_steps, make_env, residual_id
 from lc_envs.validation import as_scalar
 
-__all__ = ["MODEL_MODES", "MODES", "RESIDUAL_BASES", "RESIDUAL_DEFAULTS", "ResidualAction", "TaskFeatures",
-           "make_residual_env"]
+__all__ = ["MODEL_MODES", "MODES", "NULLSPACE_DEADZONE", "RESIDUAL_BASES", "RESIDUAL_DEFAULTS", "ResidualAction",
+           "TaskFeatures", "ZeroResidual", "make_residual_env"]
 
 #: the residual's action spaces (module docstring)
-MODES = ("torque", "nullspace", "link", "link_target", "model", "model_nullspace")
-_BASE_MODES = ("link", "link_target", "model", "model_nullspace")
+MODES = ("torque", "nullspace", "link", "link_target", "model", "model_nullspace", "model_adaptive",
+         "model_adaptive_nullspace")
+_BASE_MODES = ("link", "link_target", "model", "model_nullspace", "model_adaptive", "model_adaptive_nullspace")
 #: the modes that correct the base's model masses
-MODEL_MODES = ("model", "model_nullspace")
+MODEL_MODES = ("model", "model_nullspace", "model_adaptive", "model_adaptive_nullspace")
+_ADAPTIVE_MODES = ("model_adaptive", "model_adaptive_nullspace")
+#: half-width of the dead zone of model_adaptive_nullspace's nullspace force, in units of a
+NULLSPACE_DEADZONE = 0.1
 
 #: default base controller and residual scale [N m] per plant and mode
 RESIDUAL_BASES = {
     ELASTIC_ARM: {"base": "elastic-lc", "scale": {"torque": 20.0, "nullspace": 20.0, "link": 5.0, "link_target": 5.0,
-                                                  "model": 1.0, "model_nullspace": 20.0}},
+                                                  "model": 1.0, "model_nullspace": 20.0, "model_adaptive": 1.0,
+                                                  "model_adaptive_nullspace": 20.0}},
     FRICTION_ARM: {"base": "friction-lc", "scale": {"torque": 2.0, "nullspace": 2.0, "link": 2.0, "link_target": 2.0,
-                                                    "model": 1.0, "model_nullspace": 2.0}},
+                                                    "model": 1.0, "model_nullspace": 2.0, "model_adaptive": 1.0,
+                                                    "model_adaptive_nullspace": 2.0}},
 }
 
 
@@ -88,17 +114,19 @@ class ResidualAction(gym.Wrapper):
         base: registry name of the base controller, a controller instance, or ``"none"``
             (no base: u = scale · a, reinforcement learning from scratch; modes ``torque``
             and ``nullspace`` only).
-        scale: residual torque at |a| = 1 [N m] (> 0; unused by ``model``; the nullspace force
-            of ``model_nullspace``).
+        scale: residual torque at |a| = 1 [N m] (> 0; unused by ``model`` and
+            ``model_adaptive``; the nullspace force of ``model_nullspace`` and
+            ``model_adaptive_nullspace``).
         mode: one of :data:`MODES`.
         action_repeat: control ticks per agent step (the residual is held, the base is not).
         base_kwargs: options for the base controller (:func:`baselines.make_controller`).
         target_scale: relative shift of the base's energy target at |a[-1]| = 1
             (``link_target``; in (0, 1]).
-        model_scale: relative change of the base's model masses at |w| = 1 (``model`` and
-            ``model_nullspace``; in (0, 0.9]).
+        model_scale: relative change of the base's model masses at |w| = 1 (the model modes;
+            in (0, 0.9]).
         model_rate: rate of the model correction w at |a[0]| = 1 [1/s] (``model`` and
             ``model_nullspace``; > 0).
+        model_gain: the adaptation law's gain γ at a[0] = 0 [1/s] (the adaptive modes; > 0).
         base_randomization: base options drawn uniformly at each reset, name -> (low, high),
             e.g. ``{"model_mass_scale": (0.85, 1.15)}`` (needs a base given by name).
     """
@@ -106,7 +134,7 @@ class ResidualAction(gym.Wrapper):
     def __init__(self, env: gym.Env, base: Any, scale: float, mode: str = "torque", action_repeat: int = 1,
                  base_kwargs: dict[str, Any] | None = None, target_scale: float = 0.3,
                  base_randomization: dict[str, Any] | None = None, model_scale: float = 0.2,
-                 model_rate: float = 1.0):
+                 model_rate: float = 1.0, model_gain: float = 5.0):
         super().__init__(env)
         if not isinstance(mode, str) or mode not in MODES:
             raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
@@ -116,6 +144,7 @@ class ResidualAction(gym.Wrapper):
         self.target_scale = as_scalar(target_scale, "target_scale", low=0.0, high=1.0, low_inclusive=False)
         self.model_scale = as_scalar(model_scale, "model_scale", low=0.0, high=0.9, low_inclusive=False)
         self.model_rate = as_scalar(model_rate, "model_rate", low=0.0, low_inclusive=False)
+        self.model_gain = as_scalar(model_gain, "model_gain", low=0.0, low_inclusive=False)
         self.mode = mode
         self.action_repeat = int(action_repeat)
         if base_kwargs is not None and not isinstance(base_kwargs, dict):
@@ -149,15 +178,17 @@ class ResidualAction(gym.Wrapper):
         self._h_d_index = self._plant.obs_slices["H_d"].start
         n = self._plant.action_space.shape[0]
         size = {"torque": n, "nullspace": 1, "link": n, "link_target": n + 1, "model": 1,
-                "model_nullspace": 2}[mode]
+                "model_nullspace": 2, "model_adaptive": 1, "model_adaptive_nullspace": 2}[mode]
         self.action_space = spaces.Box(-1.0, 1.0, shape=(size,), dtype=np.float32)
         self._obs: np.ndarray | None = None
         self._w = 0.0
-        self._dw = self.model_rate * self._plant.dt * self.action_repeat  # w per agent step at |a| = 1
+        self._dw = self.model_rate * self._plant.dt  # w per control tick at |a| = 1
+        self._h = math.nan  # the plant's energy H at the last observation [J] (the adaptive modes)
+        self._q_slice, self._qdot_slice = self._plant.obs_slices["q"], self._plant.obs_slices["qdot"]
 
     @property
     def model_correction(self) -> float:
-        """The model correction w of modes ``model`` and ``model_nullspace`` (0 in the others)."""
+        """The model correction w of the model modes (0 in the others)."""
         return self._w
 
     @property
@@ -201,6 +232,7 @@ class ResidualAction(gym.Wrapper):
             if base_state is not None:
                 self.base.load_state_dict(base_state)
         self._obs = obs
+        self._h = info["H"]
         return obs, info
 
     def base_state_dict(self) -> dict[str, np.ndarray] | None:
@@ -216,12 +248,16 @@ class ResidualAction(gym.Wrapper):
     def residual_torque(self, action: np.ndarray, obs: np.ndarray) -> np.ndarray:
         """scale · r(a) [N m] for the plant state in ``obs``: added to the motor torques
         (``torque``, ``nullspace``) or to the base's link torque (``link``, ``link_target``);
-        mode ``model`` adds no torque of its own, ``model_nullspace`` its nullspace force
-        (:meth:`step` reports the difference the model correction makes as well)."""
-        if self.mode in ("nullspace", "model_nullspace"):
+        modes ``model`` and ``model_adaptive`` add no torque of their own, ``model_nullspace``
+        and ``model_adaptive_nullspace`` their nullspace force (:meth:`step` reports the
+        difference the model correction makes as well)."""
+        if self.mode in ("nullspace", "model_nullspace", "model_adaptive_nullspace"):
+            push = float(action[-1])
+            if self.mode == "model_adaptive_nullspace":
+                push = math.copysign(max(abs(push) - NULLSPACE_DEADZONE, 0.0), push) / (1.0 - NULLSPACE_DEADZONE)
             n_row = self._plant.task.nullspace.projector(obs[self._plant.obs_slices["q"]])
-            return (self.scale * float(action[-1])) * n_row
-        if self.mode == "model":
+            return (self.scale * push) * n_row
+        if self.mode in ("model", "model_adaptive"):
             return np.zeros_like(self._high)
         return self.scale * action[:len(self._high)]
 
@@ -235,15 +271,19 @@ class ResidualAction(gym.Wrapper):
         through_base = self.mode in _BASE_MODES
         target = 1.0 + self.target_scale * float(a[-1]) if self.mode == "link_target" else None
         model_mode = self.mode in MODEL_MODES
-        if model_mode:
-            self._w = min(max(self._w + self._dw * float(a[0]), -1.0), 1.0)
+        adaptive = self.mode in _ADAPTIVE_MODES
         total, sq, work, peak = 0.0, 0.0, 0.0, 0.0
         dt = self._plant.dt
         for _ in range(self.action_repeat):
             try:
+                # w moves at every tick: the same motion whether the agent's action is held here or by its caller
+                if adaptive:
+                    self._adapt(float(a[0]))
+                elif model_mode:
+                    self._w = min(max(self._w + self._dw * float(a[0]), -1.0), 1.0)
                 if model_mode:
                     u_base, u = self._model_torque(self._w)
-                    if self.mode == "model_nullspace":
+                    if self.mode in ("model_nullspace", "model_adaptive_nullspace"):
                         u = u + self.residual_torque(a, self._obs)
                     u_res = u - u_base
                 else:
@@ -256,6 +296,7 @@ class ResidualAction(gym.Wrapper):
             obs, reward, terminated, truncated, info = self.env.step(u)
             total += float(reward)
             self._obs = obs
+            self._h = info["H"]
             applied = self._plant.data.ctrl  # clipped, and delayed under an actuation delay
             sq += float(applied.dot(applied)) * dt
             work += max(0.0, info["motor_power"]) * dt
@@ -290,18 +331,29 @@ class ResidualAction(gym.Wrapper):
         self.base.load_state_dict({k: ours[k] + w * (theirs[k] - ours[k]) for k in ours})
         return u_base, u_base + w * (u_alt - u_base)
 
-    def model_energy(self, obs: np.ndarray, h_base: float | None = None) -> tuple[float, float]:
-        """(H_w, ∂H_w/∂w) [J]: the energy that the base's law at the corrected model assigns to the
-        plant state in ``obs`` (interpolated in w as the torque is) and its slope in w, in the
+    def model_energy(self, obs: np.ndarray) -> tuple[float, float]:
+        """(H_w, ∂H_w/∂w) [J]: the energy H = T + U(q) − U(q̄) that the corrected model assigns to
+        the plant state in ``obs`` (interpolated in w as the torque is) and its slope in w, in the
         model modes. Beside the plant's energy H, H_w − H measures what the corrected model still
-        gets wrong and the slope says which way w should move: for a pure mass error,
-        (H_w − H) ∂H_w/∂w is the gradient of ½ (H_w − H)² in w. ``h_base``: the base's own
-        ``energy_estimate(obs)``, if the caller has it already."""
-        if h_base is None:
-            h_base = self.base.energy_estimate(obs)
+        gets wrong and the slope says which way w should move: (H_w − H) ∂H_w/∂w is the gradient
+        of ½ (H_w − H)² in w. It is the energy of the plant state, not the energy a base
+        regulates (elastic-lc's E(14) holds its own η and q̄ too, which differ from the plant's in
+        a transient even where the model is right)."""
+        q, qdot = obs[self._q_slice], obs[self._qdot_slice]
+        h_base = self.base.task.terms(q, qdot)[0]
         side = 1.0 if self._w >= 0.0 else -1.0
-        slope = side * (self._alternates[self._w >= 0.0].energy_estimate(obs) - h_base)
+        slope = side * (self._alternates[self._w >= 0.0].task.terms(q, qdot)[0] - h_base)
         return h_base + self._w * slope, slope
+
+    def _adapt(self, a: float) -> None:
+        """One control tick of the adaptive modes' law of w (module docstring), explicit Euler."""
+        h_d = float(self._obs[self._h_d_index])
+        if h_d <= 0.0:  # no cycle, no energy to compare
+            return
+        h_w, slope = self.model_energy(self._obs)
+        floor = self.model_scale * h_d
+        rate = -self.model_gain * (1.0 + a) * (h_w - self._h) * slope / (slope * slope + floor * floor)
+        self._w = min(max(self._w + rate * self._plant.dt, -1.0), 1.0)
 
     def _base_failed(self, err: Exception):
         # the plant's own diverged-step info, so every key is there (NaN where no value exists)
@@ -385,7 +437,7 @@ class TaskFeatures(gym.Wrapper):
             h_base = base.energy_estimate(obs)
             parts.append([h_base - obs[self._h_d_index]])
             if self._residual.mode in MODEL_MODES:
-                h_w, slope = self._residual.model_energy(obs, h_base)
+                h_w, slope = self._residual.model_energy(obs)
                 error = h_w - info["H"]
                 parts.append([self._residual.model_correction, error, slope, error * slope])
             if self._base_state:
@@ -405,6 +457,32 @@ class TaskFeatures(gym.Wrapper):
         return self._last, reward, terminated, truncated, info
 
 
+class ZeroResidual:
+    """The residual action a ≡ 0 as a policy (``reset(obs)``, ``act(obs)``), for a residual
+    environment: the base controller alone, or in the adaptive modes the base with its
+    adaptation law at the gain γ, the analytic design a learned gain is compared with."""
+
+    name = "zero-residual"
+
+    def __init__(self, env: gym.Env):
+        if _find_residual(env) is None:
+            raise ValueError(f"{self.name} acts in a residual environment (ResidualAction inside), not in {env}")
+        self._action = np.zeros(env.action_space.shape, dtype=env.action_space.dtype)
+
+    def reset(self, obs: np.ndarray) -> None:
+        """Nothing to reset: the policy has no state."""
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        return self._action.copy()
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """No internal state (the return maps of :mod:`eval.floquet` save and restore it)."""
+        return {}
+
+    def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
+        """Nothing to restore."""
+
+
 def _public_state(base: AnalyticController) -> list[np.ndarray]:
     # the controller's dynamic state (η, η̇, q̄; s_d, σ, π̂), without the solver and
     # difference memories (underscored: warm starts, previous-tick values, NaN before the first)
@@ -420,7 +498,7 @@ def _find_residual(env: gym.Env) -> ResidualAction | None:
 
 
 _WRAPPER_KEYS = ("base", "scale", "mode", "action_repeat", "base_kwargs", "base_state", "target_scale",
-                 "base_randomization", "model_scale", "model_rate")
+                 "base_randomization", "model_scale", "model_rate", "model_gain")
 #: the residual ids' defaults, sized for learning: 10 s episodes from seeded random starts,
 #: the agent acting every 10 control ticks (100 Hz): 1000 agent steps per episode
 RESIDUAL_DEFAULTS = {"episode_seconds": 10.0, "initial_state": "random", "action_repeat": 10}
@@ -432,8 +510,8 @@ def make_residual_env(plant_id: str, **kwargs: Any) -> gym.Env:
     Keywords: ``base`` (controller name, default the plant's analytic controller; ``"none"``
     for learning from scratch), ``scale`` [N m] (default per plant and mode; without a base,
     the motor torque limit), ``mode``, ``action_repeat``, ``base_kwargs``, ``base_state``,
-    ``target_scale``, ``base_randomization``, ``model_scale``, ``model_rate`` (see
-    :class:`ResidualAction`); every other
+    ``target_scale``, ``base_randomization``, ``model_scale``, ``model_rate``, ``model_gain``
+    (see :class:`ResidualAction`); every other
     keyword goes to the plant (see its environment). Defaults that differ from the plant's:
     :data:`RESIDUAL_DEFAULTS`.
     """
@@ -455,6 +533,7 @@ def make_residual_env(plant_id: str, **kwargs: Any) -> gym.Env:
     env = ResidualAction(plant, base, scale, mode=mode, action_repeat=wrapper["action_repeat"],
                          base_kwargs=wrapper.get("base_kwargs"), target_scale=wrapper.get("target_scale", 0.3),
                          base_randomization=wrapper.get("base_randomization"),
-                         model_scale=wrapper.get("model_scale", 0.2), model_rate=wrapper.get("model_rate", 1.0))
+                         model_scale=wrapper.get("model_scale", 0.2), model_rate=wrapper.get("model_rate", 1.0),
+                         model_gain=wrapper.get("model_gain", 5.0))
     check_episode_steps(residual_id(plant_id), env.episode_steps)
     return TaskFeatures(env, base_state=bool(wrapper.get("base_state", False)))

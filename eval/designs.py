@@ -7,42 +7,44 @@ and shipped in ``policies/<name>`` (:data:`POLICIES`: how each was trained; the 
 
 Why the residuals look as they do (docs/designs.md has the evidence):
 
-- residuals on a base with a mass error, mode ``model``: a uniform error in the link masses
-  and inertias is an error in every model-dependent term of the base at once: its gravity and
-  inertia terms (which offset the constraint) and the energy it regulates (its model's, not
-  the plant's). Exact corrections computed from the true model show both matter: a gravity
-  correction alone cuts the energy error of elastic-lc under ±10 % mass error only 2.8×, a
-  shifted energy target alone does not help friction-lc at all, the exact model does
-  everything. So the residual's one action moves the base's model masses, and it sets their
-  rate (an adaptation law the policy learns), because the error is a constant of the episode
-  that no single observation reveals while its effects are visible: the plant's energy error
-  H̃ beside the base's own H̃_base, the constraint offset x. A nullspace-only residual could
-  not remove the constraint offset at all; a torque residual in the 3-5 N m range of the
-  exact corrections learned worse than the base in pilot runs (link and target modes, SAC and
-  TD3, 100,000 steps).
-- scale: model_scale covers the masses evaluated (0.9-1.1 on ElasticArm with ±15 %, 1.2 on
-  FrictionArm with ±20 %). model_rate: on FrictionArm 1/s, w crosses its range in a second,
-  fast enough to correct the model before the arm sticks (with the earlier ``model``-mode
-  residual at 0.25/s the periodic evaluations looked better, 0.007 J against 0.014 J, but on
-  the scenario's starts under +20 % the arm stuck on 4 of 5 starts instead of 2); on
-  ElasticArm 0.25/s, slower than the energy loop, so that an untrained policy's constant
-  output does not drive the model to the edge of its range within an episode (at 1/s every
-  ElasticArm training stayed worse than the base alone: eval energy_rmse 1.1-2.0 J against 0.59 J; at 0.25/s 0.07 J
-  after 10,000 steps).
-- friction-lc + residual, mode ``model_nullspace``: the model correction as above, and a
-  force along the nullspace direction. friction-lc stalls from some starts (the arm stops
-  below H_d before π̂ has learned the friction, and its pumping torque is proportional to v):
-  at rest there is no energy signal for a model correction and no torque along the orbit,
-  so a model correction alone cannot restart the arm (test
-  ``test_model_nullspace_residual_restarts_an_arm_at_rest``); the nullspace force can,
-  without touching the constraint.
+- residuals on a base with a mass error correct the base's model: a uniform error in the link
+  masses and inertias is an error in every model-dependent term of the base at once: its
+  gravity and inertia terms (which offset the constraint) and the energy it regulates (its
+  model's, not the plant's). Exact corrections computed from the true model show both
+  matter: a gravity correction alone cuts the energy error of elastic-lc under ±10 % mass
+  error only 2.8×, a shifted energy target alone does not help friction-lc at all, the exact
+  model does everything. A nullspace-only residual could not remove the constraint offset at
+  all; a torque residual in the 3-5 N m range of the exact corrections learned worse than the
+  base in pilot runs (link and target modes, SAC and TD3, 100,000 steps).
+- ElasticArm residuals, mode ``model_adaptive``: the correction w follows the normalized
+  descent of ½ (H_w − H)² and the agent sets the law's gain (0 to 2 γ, γ = 5/s). An earlier
+  residual that set w's rate freely (mode ``model``, 0.25/s) learned an adaptation law of its
+  own, but without its guarantees: under the exact model it held w off 0 (43× the base's
+  energy error), and from one start of ten under −10 % it drove w to its bound. The law's
+  descent keeps w at 0 where the model is right, whatever the agent does, and shrinks
+  |w − w*| at every tick where the energy is linear in w (tests
+  ``test_model_adaptive_residual_is_the_base_whatever_it_does_where_the_model_is_right``,
+  ``test_model_adaptive_law_shrinks_the_model_error_at_every_tick``). The same law with the
+  gain fixed (a ≡ 0) is evaluated as an analytic design of its own (:data:`ADAPTIVE_DESIGNS`),
+  so the tables show what the learned gain adds. model_scale 0.15 covers the masses
+  evaluated (0.9-1.1, training ±12 %).
+- friction-lc + residual, mode ``model_adaptive_nullspace``: the model correction as above
+  (model_scale 0.2 covers the +20 % evaluated), and a force along the nullspace direction
+  with a dead zone. friction-lc stalls from some starts (the arm stops below H_d before π̂
+  has learned the friction, and its pumping torque is proportional to v): at rest there is
+  no energy signal for the law and no torque along the orbit, so the model correction alone
+  cannot restart the arm (test ``test_model_nullspace_residual_restarts_an_arm_at_rest``);
+  the nullspace force can, without touching the constraint. The dead zone makes a policy's
+  near-zero output an exact zero: the previous residual (mode ``model_nullspace``, a free
+  rate of w) drifted w and kept a steady force on the nominal plant, 6-16× worse than
+  friction-lc where it does not stall.
 - rigid-lc + residual, mode ``nullspace``: rigid-lc's shortfall is friction it does not
   compensate, which drains energy along the orbit; a generalized force along the nullspace
   direction puts energy back without touching the constraint.
 - observation: the plant state, H_d, the task features (H̃, x, ẋ, v), the base's own energy
-  error H̃_base, the model correction w with the corrected model's energy error, its slope
-  in w and their product (the gradient of ½ (H_w − H)² in w), and the base's dynamic state
-  (η, η̇, q̄ of elastic-lc; s_d, σ, π̂ of friction-lc).
+  error H̃_base, the model correction w with the corrected model's energy error on the plant
+  state, its slope in w and their product (the gradient of ½ (H_w − H)² in w), and the
+  base's dynamic state (η, η̇, q̄ of elastic-lc; s_d, σ, π̂ of friction-lc).
 - rewards: quadratic in the errors on ElasticArm; the Cauchy loss of the energy error for
   friction-lc's residual, which near the cycle is the quadratic and beyond σ logarithmic, so
   that the random start's transient does not swamp the reward of the last millijoules.
@@ -60,7 +62,7 @@ from typing import Any
 
 from lc_envs.registration import ELASTIC_ARM, FRICTION_ARM, residual_id
 
-__all__ = ["ANALYTIC_DESIGNS", "LEARNED_DESIGNS", "POLICIES", "POLICY_DIR", "PolicySpec"]
+__all__ = ["ADAPTIVE_DESIGNS", "ANALYTIC_DESIGNS", "LEARNED_DESIGNS", "POLICIES", "POLICY_DIR", "PolicySpec"]
 
 #: the shipped policies (a source checkout's ``policies/`` folder)
 POLICY_DIR = Path(__file__).resolve().parents[1] / "policies"
@@ -106,9 +108,13 @@ _FRICTION_REWARD = {"energy_weight": 400.0, "effort_weight": 1e-5}
 #: of the last millijoules (with the quadratic reward the periodic evaluations of the same
 #: training were 0.019-0.07 J, with this loss 0.006-0.009 J)
 _FRICTION_PRECISION_REWARD = {"energy_weight": 4e4, "energy_reward_scale": 0.005, "effort_weight": 1e-5}
-_ELASTIC_RESIDUAL = {"mode": "model", "model_scale": 0.15, "model_rate": 0.25, "base_state": True,
+#: the model correction by the adaptation law, the agent setting its gain (a = 0: gain 5/s)
+_ELASTIC_ADAPTATION = {"mode": "model_adaptive", "model_scale": 0.15, "model_gain": 5.0}
+_ELASTIC_RESIDUAL = {**_ELASTIC_ADAPTATION, "base_state": True,
                      "base_randomization": {"model_mass_scale": [0.88, 1.12]}, **_ELASTIC_REWARD}
-_FRICTION_RESIDUAL = {"mode": "model_nullspace", "scale": 2.0, "model_scale": 0.2, "model_rate": 1.0, "base_state": True,
+#: the same law, and a nullspace force (±2 N m, with a dead zone) that can restart a stalled arm
+_FRICTION_ADAPTATION = {"mode": "model_adaptive_nullspace", "scale": 2.0, "model_scale": 0.2, "model_gain": 5.0}
+_FRICTION_RESIDUAL = {**_FRICTION_ADAPTATION, "base_state": True,
                       "base_randomization": {"model_mass_scale": [0.95, 1.25]}, **_FRICTION_PRECISION_REWARD}
 
 POLICIES: dict[str, PolicySpec] = {
@@ -133,6 +139,15 @@ ANALYTIC_DESIGNS: dict[str, tuple[tuple[str, str, dict[str, Any]], ...]] = {
     ELASTIC_ARM: (("elastic-lc", "elastic-lc", {}), ("cascaded-none", "cascaded", {"feedforward": "none"}),
                   ("cascaded-full", "cascaded", {"feedforward": "full"})),
     FRICTION_ARM: (("friction-lc", "friction-lc", {}), ("rigid-lc", "rigid-lc", {})),
+}
+#: per arm, the analytic adaptive designs: (design, keywords of the residual environment),
+#: evaluated with the residual a ≡ 0 (mode ``model_adaptive``: the adaptation law at its gain
+#: γ, nothing learned)
+ADAPTIVE_DESIGNS: dict[str, tuple[tuple[str, dict[str, Any]], ...]] = {
+    ELASTIC_ARM: (("elastic-lc+adaptation", {"base": "elastic-lc", **_ELASTIC_ADAPTATION}),
+                  ("cascaded-full+adaptation",
+                   {"base": "cascaded", "base_kwargs": {"feedforward": "full"}, **_ELASTIC_ADAPTATION})),
+    FRICTION_ARM: (("friction-lc+adaptation", {"base": "friction-lc", **_FRICTION_ADAPTATION}),),
 }
 #: per arm, the learned designs: (design, shipped policy)
 LEARNED_DESIGNS: dict[str, tuple[tuple[str, str], ...]] = {

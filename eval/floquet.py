@@ -192,10 +192,16 @@ class _ClosedLoop:
     policy's internal state (and a residual wrapper's base controller state) restored at
     every ``set_state``. A residual in a model mode adds its model correction w to the
     state: it integrates the policy's output, a slow state of the closed loop that the plant
-    block alone would miss (the followed perturbation would then decay at another rate)."""
+    block alone would miss (the followed perturbation would then decay at another rate).
 
-    def __init__(self, env, policy, seed: int):
-        self.env, self.policy, self.seed = env, policy, seed
+    One step is one control tick; the policy acts every ``hold`` ticks and its action is held
+    in between, as a residual wrapper with ``action_repeat = hold`` holds it (the caller sets
+    the wrapper to 1), so that section crossings are interpolated between control ticks, not
+    between agent steps ``hold`` ticks apart. The hold restarts at every ``set_state``."""
+
+    def __init__(self, env, policy, seed: int, hold: int = 1):
+        self.env, self.policy, self.seed, self.hold = env, policy, seed, hold
+        self._tick, self._action = 0, None
         self.plant = env.unwrapped
         self.slices = {k: s for k, s in self.plant.obs_slices.items() if k != "H_d"}
         self.n_state = max(s.stop for s in self.slices.values())
@@ -223,9 +229,18 @@ class _ClosedLoop:
                 options["base_state"] = {**self._base_state, "model_correction": float(x[self.n_state])}
         self.obs, _ = self.env.reset(seed=self.seed, options=options)
         self.policy.load_state_dict(self._policy_state)
+        self._tick = 0
+
+    def advance(self) -> bool:
+        """One control tick; False if the episode was truncated."""
+        if self._tick % self.hold == 0:
+            self._action = self.policy.act(self.obs)
+        self._tick += 1
+        self.obs, _, _, truncated, _ = self.env.step(self._action)
+        return not truncated
 
     def step(self) -> np.ndarray:
-        self.obs, *_ = self.env.step(self.policy.act(self.obs))
+        self.advance()
         return self.state()
 
 
@@ -246,7 +261,12 @@ def closed_loop_floquet(env, policy, settle_seconds: float, seed: int = 0,
     """Checked Floquet multipliers of ``policy`` in the lc_envs environment ``env`` (see the module docstring).
 
     ``env`` should have a constant H_d, no pushes and no observation noise. None when the
-    closed loop does not sustain an oscillation.
+    closed loop does not sustain an oscillation. A residual wrapper's ``action_repeat`` is set
+    to 1 while the estimate runs, the policy's action held for as many ticks instead (the
+    same motion, section crossings resolved to the control tick: between agent steps 10 ms
+    apart the interpolation of the crossings disagreed with the followed decay, 0.428
+    against 0.374 per period for elastic-lc with its adaptation law, against 0.364 and 0.371
+    at the control tick).
     """
     plant = env.unwrapped
     check = getattr(policy, "check_env", None)
@@ -255,25 +275,35 @@ def closed_loop_floquet(env, policy, settle_seconds: float, seed: int = 0,
     orbit = plant.task.reference_orbit(plant.task.schedule(0.0))
     if orbit.period is None:
         return None
-    loop = _ClosedLoop(env, policy, seed)
+    hold = _action_repeat(env)
+    if hold == 1:
+        return _settled_floquet(env, policy, seed, orbit, settle_seconds, min_amplitude, hold)
+    env.set_wrapper_attr("action_repeat", 1)
+    try:
+        return _settled_floquet(env, policy, seed, orbit, settle_seconds, min_amplitude, hold)
+    finally:
+        env.set_wrapper_attr("action_repeat", hold)
+
+
+def _settled_floquet(env, policy, seed, orbit, settle_seconds, min_amplitude, hold) -> FloquetResult | None:
+    plant = env.unwrapped
+    loop = _ClosedLoop(env, policy, seed, hold)
     q_slice = loop.slices["q"]
 
     def section(x):
         return float(orbit.section(x[q_slice]))
 
-    obs, _ = env.reset(seed=seed)
-    policy.reset(obs)
-    dt = plant.control_dt * _action_repeat(env)
+    loop.obs, _ = env.reset(seed=seed)
+    policy.reset(loop.obs)
+    dt = plant.control_dt
     for _ in range(int(round(settle_seconds / dt))):
-        obs, _, _, truncated, _ = env.step(policy.act(obs))
-        if truncated:
+        if not loop.advance():
             return None
     # the closed loop must oscillate: find the next upward crossing
     s_prev = section(plant.plant_state())
     span = []
     for _ in range(int(round(3.0 * orbit.period / dt))):
-        obs, _, _, truncated, _ = env.step(policy.act(obs))
-        if truncated:
+        if not loop.advance():
             return None
         s = section(plant.plant_state())
         span.append(s)

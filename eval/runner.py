@@ -66,11 +66,16 @@ class EpisodeResult:
 
 
 def make_policy(case: Case, env):
-    """The policy of a case: a trained one (``policy_dir``) or an analytic controller from the registry."""
+    """The policy of a case: a trained one (``policy_dir``), the zero residual
+    (:class:`baselines.residual.ZeroResidual`) or an analytic controller from the registry."""
     if case.policy_dir is not None:
         from baselines.learned import LearnedPolicy
 
         return LearnedPolicy(case.policy_dir)
+    from baselines.residual import ZeroResidual
+
+    if case.controller == ZeroResidual.name:
+        return ZeroResidual(env)
     from baselines import make_controller
 
     return make_controller(case.controller, env, **case.controller_kwargs)

@@ -12,9 +12,9 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from baselines.conditions import conditions_for
-from eval.designs import ANALYTIC_DESIGNS, LEARNED_DESIGNS, POLICIES, POLICY_DIR
+from eval.designs import ADAPTIVE_DESIGNS, ANALYTIC_DESIGNS, LEARNED_DESIGNS, POLICIES, POLICY_DIR
 from eval.expectations import Expectation, Value
-from lc_envs.registration import ELASTIC_ARM, FRICTION_ARM
+from lc_envs.registration import ELASTIC_ARM, FRICTION_ARM, residual_id
 
 __all__ = ["SCENARIOS", "Case", "Grid", "Scenario", "Sweep", "get_scenario"]
 
@@ -26,7 +26,8 @@ class Case:
     Attributes:
         name: case name (unique in its scenario; part of the output contract).
         env_id: Gymnasium id.
-        controller: registry name of the controller.
+        controller: registry name of the controller (``zero-residual``: the residual action
+            a ≡ 0 on the residual environment ``env_id``).
         env_kwargs: keywords for ``gym.make``.
         controller_kwargs: overrides for ``baselines.make_controller``.
         record_hz: recorded samples per simulated second (metrics use the recorded series).
@@ -395,6 +396,10 @@ def _designs(name: str, env_id: str) -> Scenario:
             cases.append(Case(f"{design}@{condition.name}", env_id, controller,
                               {**_DESIGN_ENV, **condition.env_kwargs}, {**options, **condition.controller_kwargs},
                               group=design, design=design, condition=condition.name))
+        for design, env_kwargs in ADAPTIVE_DESIGNS[env_id]:
+            cases.append(Case(f"{design}@{condition.name}", residual_id(env_id), "zero-residual",
+                              condition.residual_env_kwargs(env_kwargs), group=design, design=design,
+                              condition=condition.name))
         for design, policy in LEARNED_DESIGNS[env_id]:
             spec = POLICIES[policy]
             cases.append(Case(f"{design}@{condition.name}", spec.env_id, f"{spec.algo}+{spec.base}",
@@ -402,7 +407,8 @@ def _designs(name: str, env_id: str) -> Scenario:
                               group=design, design=design, condition=condition.name))
     arm = env_id.split("/")[1].split("-")[0]
     conditions = ", ".join(c.name for c in conditions_for(env_id))
-    designs = ", ".join([d for d, *_ in ANALYTIC_DESIGNS[env_id]] + [d for d, _ in LEARNED_DESIGNS[env_id]])
+    designs = ", ".join([d for d, *_ in ANALYTIC_DESIGNS[env_id]] + [d for d, _ in ADAPTIVE_DESIGNS[env_id]]
+                        + [d for d, _ in LEARNED_DESIGNS[env_id]])
     return Scenario(name=name, description=(
         f"The designs compared on {arm}: {designs}, under {conditions}; 5 seeded random starts never used in "
         f"training, 10 s; the learned designs are the shipped policies/ (benchmarks/train_designs.py)"),

@@ -18,7 +18,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from baselines import make_controller
-from baselines.residual import ResidualAction, TaskFeatures
+from baselines.residual import ResidualAction, TaskFeatures, ZeroResidual
 from eval import cli as lc_eval
 from eval.trajectory import rollout
 from train import cli as lc_train
@@ -201,6 +201,7 @@ def test_a_controller_meets_the_environment_it_was_built_for():
     ({"bogus": 1}, TypeError, "unknown keyword"),
     ({"mode": "model", "model_rate": 0.0}, ValueError, "model_rate"),
     ({"mode": "model", "model_scale": 1.0}, ValueError, "model_scale"),
+    ({"mode": "model_adaptive", "model_gain": -5.0}, ValueError, "model_gain"),
 ])
 def test_residual_env(kwargs, error, match):
     with pytest.raises(error, match=match):
@@ -209,6 +210,8 @@ def test_residual_env(kwargs, error, match):
 
 def test_wrapper_arguments_and_actions():
     plant = gym.make(F)
+    with pytest.raises(ValueError, match="zero-residual acts in a residual environment"):
+        ZeroResidual(plant)
     with pytest.raises(ValueError, match="mode"):
         ResidualAction(plant, "friction-lc", 1.0, mode="joint")
     with pytest.raises(ValueError, match="base_state"):

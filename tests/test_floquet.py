@@ -117,17 +117,18 @@ def test_the_check_rejects_a_map_whose_derivative_depends_on_the_perturbation():
 
 @pytest.mark.slow
 def test_a_residual_design_gets_a_checked_multiplier():
-    """The shipped elastic-lc residual under the 3 ms actuation delay: its model correction w is a
-    slow state of the closed loop, part of the return map, so the two Jacobians and the decay of
-    a followed perturbation agree (under the mass errors the check refuses this policy's
-    estimate: docs/designs.md)."""
+    """The shipped elastic-lc residual with the controller's masses 10 % low: its model
+    correction w is a state of the closed loop, part of the return map, and the loop is
+    stepped tick by tick with the agent's action held, so the two Jacobians and the decay of a
+    followed perturbation agree, on an attracting cycle."""
     from baselines.conditions import get_condition
     from baselines.learned import LearnedPolicy
     from eval.designs import POLICY_DIR
 
     policy = LearnedPolicy(POLICY_DIR / "elastic-lc-residual")
-    kwargs = {**get_condition("delay-3").residual_env_kwargs(policy.env_kwargs), "episode_seconds": 30.0}
+    kwargs = {**get_condition("model-mass-10%").residual_env_kwargs(policy.env_kwargs), "episode_seconds": 30.0}
     env = gym.make(policy.env_id, max_episode_steps=-1, **kwargs)
     result = closed_loop_floquet(env, policy, settle_seconds=20.0)
     assert result is not None and result.check["passed"], result and result.check
     assert 0.0 < result.check["max_by_delta"][0] < 1.0
+    assert env.get_wrapper_attr("action_repeat") == 10  # restored

@@ -15,7 +15,7 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import lc_envs  # noqa: F401
 from baselines import make_controller
-from baselines.residual import RESIDUAL_BASES, ResidualAction, TaskFeatures
+from baselines.residual import NULLSPACE_DEADZONE, RESIDUAL_BASES, ResidualAction, TaskFeatures
 
 RESIDUAL_IDS = ["lc_envs/ElasticArmResidual-v0", "lc_envs/FrictionArmResidual-v0"]
 
@@ -29,7 +29,8 @@ def _states(env, policy_action, steps):
 
 
 @pytest.mark.parametrize("rid", RESIDUAL_IDS)
-@pytest.mark.parametrize("mode", ["torque", "nullspace", "link", "link_target", "model", "model_nullspace"])
+@pytest.mark.parametrize("mode", ["torque", "nullspace", "link", "link_target", "model", "model_nullspace",
+                                  "model_adaptive", "model_adaptive_nullspace"])
 def test_zero_residual_reproduces_the_base_bit_for_bit(rid, mode):
     plant_id = rid.replace("Residual-v0", "-v0")
     residual = gym.make(rid, mode=mode, action_repeat=1)
@@ -158,7 +159,7 @@ def test_link_residual_passes_through_the_elastic_torque_loop():
 
 def _drive_correction(env, target: float) -> float:
     """The rate that moves the model correction w to ``target`` within one agent step, clipped to [-1, 1]."""
-    dw = env.get_wrapper_attr("_dw")
+    dw = env.get_wrapper_attr("_dw") * env.get_wrapper_attr("action_repeat")  # per tick, times the ticks
     return float(np.clip((target - env.get_wrapper_attr("model_correction")) / dw, -1.0, 1.0))
 
 
@@ -181,6 +182,26 @@ def test_model_residual_removes_a_model_error():
     assert errors["wrong model"] > 0.02
     assert errors["model residual"] < errors["wrong model"] / 10
     assert errors["model residual"] == pytest.approx(errors["exact model"], rel=0.2)
+
+
+@pytest.mark.parametrize("mode", ["model", "model_adaptive_nullspace", "nullspace"])
+def test_action_repeat_holds_the_action_and_changes_nothing_else(mode):
+    """k ticks of one agent step are k steps at action_repeat=1 with the action held, bit for
+    bit (eval.floquet steps residual designs tick by tick this way)."""
+    held = gym.make("lc_envs/FrictionArmResidual-v0", mode=mode, action_repeat=1,
+                    base_kwargs={"model_mass_scale": 1.2}, max_episode_steps=-1)
+    repeated = gym.make("lc_envs/FrictionArmResidual-v0", mode=mode, action_repeat=10,
+                        base_kwargs={"model_mass_scale": 1.2})
+    held.reset(seed=3)
+    repeated.reset(seed=3)
+    rng = np.random.default_rng(1)
+    for _ in range(30):
+        a = rng.uniform(-1.0, 1.0, repeated.action_space.shape).astype(np.float32)
+        for _ in range(10):
+            obs_held, *_ = held.step(a)
+        obs_repeated, *_ = repeated.step(a)
+        assert np.array_equal(obs_held, obs_repeated)
+        assert held.get_wrapper_attr("model_correction") == repeated.get_wrapper_attr("model_correction")
 
 
 def test_model_correction_integrates_the_rate_and_travels_with_the_base_state():
@@ -245,6 +266,81 @@ def test_model_nullspace_residual_restarts_an_arm_at_rest():
     assert abs(w - w_exact) > 0.3 and energy > 0.1
     w, energy = results["model_nullspace"]
     assert w == pytest.approx(w_exact, abs=0.01) and energy < 0.03
+
+
+def test_model_adaptive_residual_is_the_base_whatever_it_does_where_the_model_is_right():
+    """With the exact model H_w = H at w = 0: the adaptation law never moves w, and any action
+    (here random gains) leaves the base's motion bit for bit."""
+    adaptive = gym.make("lc_envs/ElasticArmResidual-v0", mode="model_adaptive", action_repeat=1)
+    base = gym.make("lc_envs/ElasticArmResidual-v0", mode="model", action_repeat=1)
+    adaptive.reset(seed=2)
+    base.reset(seed=2)
+    rng = np.random.default_rng(0)
+    moved = _states(adaptive, lambda: rng.uniform(-1.0, 1.0, 1).astype(np.float32), 300)
+    assert np.array_equal(moved, _states(base, lambda: np.zeros(1, dtype=np.float32), 300))
+    assert adaptive.get_wrapper_attr("model_correction") == 0.0
+
+
+def test_adaptive_nullspace_force_has_a_dead_zone():
+    """model_adaptive_nullspace: |a[1]| ≤ NULLSPACE_DEADZONE exerts no force at all (the base,
+    bit for bit, where its model is right); beyond it the force grows to scale Nᵀ at |a[1]| = 1."""
+    env = gym.make("lc_envs/FrictionArmResidual-v0", mode="model_adaptive_nullspace", action_repeat=1)
+    base = gym.make("lc_envs/FrictionArmResidual-v0", mode="model", action_repeat=1)
+    env.reset(seed=1)
+    base.reset(seed=1)
+    rng = np.random.default_rng(0)
+    inside = _states(env, lambda: np.array([rng.uniform(-1, 1), rng.uniform(-1, 1) * NULLSPACE_DEADZONE],
+                                           dtype=np.float32), 200)
+    assert np.array_equal(inside, _states(base, lambda: np.zeros(1, dtype=np.float32), 200))
+    residual = env.get_wrapper_attr("residual_torque")
+    obs = env.get_wrapper_attr("_obs")
+    n_row = env.unwrapped.task.nullspace.projector(obs[env.unwrapped.obs_slices["q"]])
+    np.testing.assert_allclose(residual(np.array([0.0, -1.0]), obs), -2.0 * n_row, rtol=1e-12)
+    np.testing.assert_allclose(residual(np.array([0.0, 0.55]), obs), 2.0 * 0.5 * n_row, rtol=1e-12)
+
+
+@pytest.mark.parametrize("gain", [5.0, -5.0])
+def test_model_adaptive_law_shrinks_the_model_error_at_every_tick(gain):
+    """On FrictionArm the model's energy is linear in its masses (T is, Paper F's potential holds
+    none), so H_w − H = S (w − w*) and the law's Euler step is w − w* ← (1 − λ dt)(w − w*) with
+    0 ≤ λ ≤ 2γ: |w − w*| never grows, and converges on the cycle. The same law with the gain's
+    sign reversed, the wrong one, must fail both."""
+    w_exact = (1 / 1.2 - 1) / 0.2
+    env = gym.make("lc_envs/FrictionArmResidual-v0", mode="model_adaptive", action_repeat=1,
+                   base_kwargs={"model_mass_scale": 1.2}, max_episode_steps=-1)
+    env.set_wrapper_attr("model_gain", gain)  # bypasses the check that rejects the wrong sign
+    env.reset(seed=1)
+    error = [abs(env.get_wrapper_attr("model_correction") - w_exact)]
+    for _ in range(10_000):
+        env.step(np.zeros(1, dtype=np.float32))
+        error.append(abs(env.get_wrapper_attr("model_correction") - w_exact))
+    grows = np.diff(error) > 1e-12
+    if gain > 0:
+        assert not grows.any() and error[-1] < 1e-4
+    else:
+        assert grows.any() and error[-1] > 0.1
+
+
+@pytest.mark.parametrize("scale", [0.9, 1.1])
+def test_model_adaptive_law_removes_elastic_lcs_mass_error(scale):
+    """elastic-lc with masses scaled by 0.9 or 1.1: the law at a = 0 drives w to the correction
+    (1/scale − 1)/0.15 (within 0.01: U(q̄) moves with the masses, so H_w is linear in w only
+    nearly) and cuts the energy and constraint errors of the last second by more than 10x."""
+    errors = {}
+    for mode in ("model", "model_adaptive"):
+        env = gym.make("lc_envs/ElasticArmResidual-v0", mode=mode, model_scale=0.15, episode_seconds=4.0,
+                       base_kwargs={"model_mass_scale": scale}, max_episode_steps=-1)
+        env.reset(seed=4)
+        h, x = [], []
+        for _ in range(400):
+            _, _, _, _, info = env.step(np.zeros(1, dtype=np.float32))
+            h.append(info["H_tilde"])
+            x.append(np.linalg.norm(info["x"]))
+        errors[mode] = (float(np.sqrt(np.mean(np.square(h[-100:])))), float(np.sqrt(np.mean(np.square(x[-100:])))))
+        if mode == "model_adaptive":
+            assert env.get_wrapper_attr("model_correction") == pytest.approx((1 / scale - 1) / 0.15, abs=0.01)
+    assert errors["model_adaptive"][0] < errors["model"][0] / 10
+    assert errors["model_adaptive"][1] < errors["model"][1] / 10
 
 
 def test_base_randomization_is_seeded_and_rebuilds_the_base():
