@@ -271,8 +271,8 @@ def test_model_nullspace_residual_restarts_an_arm_at_rest():
 def test_model_adaptive_residual_is_the_base_whatever_it_does_where_the_model_is_right():
     """With the exact model H_w = H at w = 0: the adaptation law never moves w, and any action
     (here random gains) leaves the base's motion bit for bit."""
-    adaptive = gym.make("lc_envs/ElasticArmResidual-v0", mode="model_adaptive", action_repeat=1)
-    base = gym.make("lc_envs/ElasticArmResidual-v0", mode="model", action_repeat=1)
+    adaptive = gym.make("lc_envs/ElasticArmResidual-v0", mode="model_adaptive", action_repeat=1, max_episode_steps=-1)
+    base = gym.make("lc_envs/ElasticArmResidual-v0", mode="model", action_repeat=1, max_episode_steps=-1)
     adaptive.reset(seed=2)
     base.reset(seed=2)
     rng = np.random.default_rng(0)
@@ -284,8 +284,9 @@ def test_model_adaptive_residual_is_the_base_whatever_it_does_where_the_model_is
 def test_adaptive_nullspace_force_has_a_dead_zone():
     """model_adaptive_nullspace: |a[1]| ≤ NULLSPACE_DEADZONE exerts no force at all (the base,
     bit for bit, where its model is right); beyond it the force grows to scale Nᵀ at |a[1]| = 1."""
-    env = gym.make("lc_envs/FrictionArmResidual-v0", mode="model_adaptive_nullspace", action_repeat=1)
-    base = gym.make("lc_envs/FrictionArmResidual-v0", mode="model", action_repeat=1)
+    env = gym.make("lc_envs/FrictionArmResidual-v0", mode="model_adaptive_nullspace", action_repeat=1,
+                   max_episode_steps=-1)
+    base = gym.make("lc_envs/FrictionArmResidual-v0", mode="model", action_repeat=1, max_episode_steps=-1)
     env.reset(seed=1)
     base.reset(seed=1)
     rng = np.random.default_rng(0)
