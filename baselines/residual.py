@@ -43,18 +43,20 @@
     is the base alone, a = 0 the law at gain γ, a = 1 at 2γ. Where the model is right, H_w =
     H at w = 0 and w stays 0 whatever the agent does: the base, bit for bit.
   - ``"model_adaptive_nullspace"``: ``"model_adaptive"`` plus the nullspace force of
-    ``"model_nullspace"``, scale · dz(a[1]) Nᵀ, through a dead zone dz of half-width
-    :data:`NULLSPACE_DEADZONE` (dz(a) = sign(a) max(|a| − δ, 0) / (1 − δ)): a policy's output
-    near zero is not exactly zero, and on an arm whose base is exact the smallest steady force
-    is an error; inside the dead zone it is none.
+    ``"model_nullspace"``, scale · g(H) a[1] Nᵀ, gated by the plant's energy deficit:
+    g = 0 while H ≥ 0.9 H_d, 1 at H ≤ 0.7 H_d, linear in between (:data:`PUSH_GATE`). The
+    force is there to restart and recover an arm that friction has slowed or stopped; on
+    the cycle the base with its adaptation law is exact, and any force is an error (a
+    policy's output is never exactly zero, and one that pushed on the cycle cost friction-lc
+    3-6× its precision).
 
   The base runs at every control tick; with ``action_repeat=k`` the residual is held for k
   ticks and their rewards are summed: the motion is the same as at ``action_repeat=1`` with
   the action held by the caller for k steps (the model correction too moves at every tick).
   ``a = 0`` reproduces the base controller bit for bit (in the adaptive modes: ``a[0] = −1``,
   or every ``a[0]`` where the base's model is right, with ``model_adaptive_nullspace``'s
-  force inside its dead zone). ``base_randomization`` draws base options anew at every reset (domain randomization over
-  the base's model error, from a generator seeded by ``reset(seed=...)``). A base that fails
+  force gated off). ``base_randomization`` draws base options anew at every reset (domain
+  randomization over the base's model error, from a generator seeded by ``reset(seed=...)``). A base that fails
   (no constrained minimum, non-finite torques) ends the episode with ``truncated=True`` and
   the reason in ``info``.
 - :class:`TaskFeatures`: appends the task features (H̃, x, ẋ, v) to the observation (which
@@ -82,7 +84,7 @@ from lc_envs.constrained_minimum import ConstrainedMinimumError
 from lc_envs.registration import ELASTIC_ARM, FRICTION_ARM, check_episode_steps, make_env, residual_id
 from lc_envs.validation import as_scalar
 
-__all__ = ["MODEL_MODES", "MODES", "NULLSPACE_DEADZONE", "RESIDUAL_BASES", "RESIDUAL_DEFAULTS", "ResidualAction",
+__all__ = ["MODEL_MODES", "MODES", "PUSH_GATE", "RESIDUAL_BASES", "RESIDUAL_DEFAULTS", "ResidualAction",
            "TaskFeatures", "ZeroResidual", "make_residual_env"]
 
 #: the residual's action spaces (module docstring)
@@ -92,8 +94,8 @@ _BASE_MODES = ("link", "link_target", "model", "model_nullspace", "model_adaptiv
 #: the modes that correct the base's model masses
 MODEL_MODES = ("model", "model_nullspace", "model_adaptive", "model_adaptive_nullspace")
 _ADAPTIVE_MODES = ("model_adaptive", "model_adaptive_nullspace")
-#: half-width of the dead zone of model_adaptive_nullspace's nullspace force, in units of a
-NULLSPACE_DEADZONE = 0.1
+#: the energy deficits 1 − H/H_d where model_adaptive_nullspace's force starts and reaches its full scale
+PUSH_GATE = (0.1, 0.3)
 
 #: default base controller and residual scale [N m] per plant and mode
 RESIDUAL_BASES = {
@@ -254,7 +256,7 @@ class ResidualAction(gym.Wrapper):
         if self.mode in ("nullspace", "model_nullspace", "model_adaptive_nullspace"):
             push = float(action[-1])
             if self.mode == "model_adaptive_nullspace":
-                push = math.copysign(max(abs(push) - NULLSPACE_DEADZONE, 0.0), push) / (1.0 - NULLSPACE_DEADZONE)
+                push *= self._push_gate(float(obs[self._h_d_index]))
             n_row = self._plant.task.nullspace.projector(obs[self._plant.obs_slices["q"]])
             return (self.scale * push) * n_row
         if self.mode in ("model", "model_adaptive"):
@@ -344,6 +346,14 @@ class ResidualAction(gym.Wrapper):
         side = 1.0 if self._w >= 0.0 else -1.0
         slope = side * (self._alternates[self._w >= 0.0].task.terms(q, qdot)[0] - h_base)
         return h_base + self._w * slope, slope
+
+    def _push_gate(self, h_d: float) -> float:
+        """g(H) of ``model_adaptive_nullspace`` (module docstring), at the plant's energy H of the
+        last observation; 0 for H_d ≤ 0 (no cycle to restart)."""
+        if h_d <= 0.0:
+            return 0.0
+        start, full = PUSH_GATE
+        return min(max((1.0 - self._h / h_d - start) / (full - start), 0.0), 1.0)
 
     def _adapt(self, a: float) -> None:
         """One control tick of the adaptive modes' law of w (module docstring), explicit Euler."""

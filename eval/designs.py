@@ -30,14 +30,15 @@ Why the residuals look as they do (docs/designs.md has the evidence):
   evaluated (0.9-1.1, training ±12 %).
 - friction-lc + residual, mode ``model_adaptive_nullspace``: the model correction as above
   (model_scale 0.2 covers the +20 % evaluated), and a force along the nullspace direction
-  with a dead zone. friction-lc stalls from some starts (the arm stops below H_d before π̂
+  that acts only below 0.9 H_d. friction-lc stalls from some starts (the arm stops below H_d before π̂
   has learned the friction, and its pumping torque is proportional to v): at rest there is
   no energy signal for the law and no torque along the orbit, so the model correction alone
   cannot restart the arm (test ``test_model_nullspace_residual_restarts_an_arm_at_rest``);
-  the nullspace force can, without touching the constraint. The dead zone makes a policy's
-  near-zero output an exact zero: the previous residual (mode ``model_nullspace``, a free
-  rate of w) drifted w and kept a steady force on the nominal plant, 6-16× worse than
-  friction-lc where it does not stall.
+  the nullspace force can, without touching the constraint. On the cycle it is gated off:
+  the previous residual (mode ``model_nullspace``, a free rate of w) drifted w and kept a
+  steady force on the nominal plant, 6-16× worse than friction-lc where it does not stall,
+  and with the law under it and a dead zone of 0.1 in a instead of the gate the policy still
+  pushed on the cycle, 2.7-5.8× worse.
 - rigid-lc + residual, mode ``nullspace``: rigid-lc's shortfall is friction it does not
   compensate, which drains energy along the orbit; a generalized force along the nullspace
   direction puts energy back without touching the constraint.
@@ -112,7 +113,7 @@ _FRICTION_PRECISION_REWARD = {"energy_weight": 4e4, "energy_reward_scale": 0.005
 _ELASTIC_ADAPTATION = {"mode": "model_adaptive", "model_scale": 0.15, "model_gain": 5.0}
 _ELASTIC_RESIDUAL = {**_ELASTIC_ADAPTATION, "base_state": True,
                      "base_randomization": {"model_mass_scale": [0.88, 1.12]}, **_ELASTIC_REWARD}
-#: the same law, and a nullspace force (±2 N m, with a dead zone) that can restart a stalled arm
+#: the same law, and a nullspace force (±2 N m, below 0.9 H_d) that can restart a stalled arm
 _FRICTION_ADAPTATION = {"mode": "model_adaptive_nullspace", "scale": 2.0, "model_scale": 0.2, "model_gain": 5.0}
 _FRICTION_RESIDUAL = {**_FRICTION_ADAPTATION, "base_state": True,
                       "base_randomization": {"model_mass_scale": [0.95, 1.25]}, **_FRICTION_PRECISION_REWARD}

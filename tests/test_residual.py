@@ -15,7 +15,7 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import lc_envs  # noqa: F401
 from baselines import make_controller
-from baselines.residual import NULLSPACE_DEADZONE, RESIDUAL_BASES, ResidualAction, TaskFeatures
+from baselines.residual import RESIDUAL_BASES, ResidualAction, TaskFeatures
 
 RESIDUAL_IDS = ["lc_envs/ElasticArmResidual-v0", "lc_envs/FrictionArmResidual-v0"]
 
@@ -281,23 +281,28 @@ def test_model_adaptive_residual_is_the_base_whatever_it_does_where_the_model_is
     assert adaptive.get_wrapper_attr("model_correction") == 0.0
 
 
-def test_adaptive_nullspace_force_has_a_dead_zone():
-    """model_adaptive_nullspace: |a[1]| ≤ NULLSPACE_DEADZONE exerts no force at all (the base,
-    bit for bit, where its model is right); beyond it the force grows to scale Nᵀ at |a[1]| = 1."""
+def test_adaptive_nullspace_force_acts_only_below_the_cycle():
+    """model_adaptive_nullspace: no force at all while H ≥ 0.9 H_d (the base, bit for bit,
+    where its model is right, whatever a[1]), the full scale · a[1] Nᵀ at H ≤ 0.7 H_d, half of
+    it at 0.8 H_d."""
     env = gym.make("lc_envs/FrictionArmResidual-v0", mode="model_adaptive_nullspace", action_repeat=1,
                    max_episode_steps=-1)
     base = gym.make("lc_envs/FrictionArmResidual-v0", mode="model", action_repeat=1, max_episode_steps=-1)
     env.reset(seed=1)
     base.reset(seed=1)
+    # without a force the two are friction-lc; on seed 1 it keeps H above 0.98 H_d after 3 s
+    _states(env, lambda: np.zeros(2, dtype=np.float32), 3000)
+    _states(base, lambda: np.zeros(1, dtype=np.float32), 3000)
     rng = np.random.default_rng(0)
-    inside = _states(env, lambda: np.array([rng.uniform(-1, 1), rng.uniform(-1, 1) * NULLSPACE_DEADZONE],
-                                           dtype=np.float32), 200)
-    assert np.array_equal(inside, _states(base, lambda: np.zeros(1, dtype=np.float32), 200))
+    on_cycle = _states(env, lambda: rng.uniform(-1, 1, 2).astype(np.float32), 2000)
+    assert np.array_equal(on_cycle, _states(base, lambda: np.zeros(1, dtype=np.float32), 2000))
     residual = env.get_wrapper_attr("residual_torque")
     obs = env.get_wrapper_attr("_obs")
+    h_d = obs[env.unwrapped.obs_slices["H_d"]][0]
     n_row = env.unwrapped.task.nullspace.projector(obs[env.unwrapped.obs_slices["q"]])
-    np.testing.assert_allclose(residual(np.array([0.0, -1.0]), obs), -2.0 * n_row, rtol=1e-12)
-    np.testing.assert_allclose(residual(np.array([0.0, 0.55]), obs), 2.0 * 0.5 * n_row, rtol=1e-12)
+    for energy, gate in ((0.95, 0.0), (0.8, 0.5), (0.7, 1.0), (0.0, 1.0)):
+        env.set_wrapper_attr("_h", energy * h_d)
+        np.testing.assert_allclose(residual(np.array([0.0, -1.0]), obs), -2.0 * gate * n_row, rtol=1e-12, atol=0)
 
 
 @pytest.mark.parametrize("gain", [5.0, -5.0])
