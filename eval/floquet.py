@@ -260,13 +260,14 @@ def closed_loop_floquet(env, policy, settle_seconds: float, seed: int = 0,
                         min_amplitude: float = 1e-3) -> FloquetResult | None:
     """Checked Floquet multipliers of ``policy`` in the lc_envs environment ``env`` (see the module docstring).
 
-    ``env`` should have a constant H_d, no pushes and no observation noise. None when the
-    closed loop does not sustain an oscillation. A residual wrapper's ``action_repeat`` is set
-    to 1 while the estimate runs, the policy's action held for as many ticks instead (the
-    same motion, section crossings resolved to the control tick: between agent steps 10 ms
-    apart the interpolation of the crossings disagreed with the followed decay, 0.428
-    against 0.374 per period for elastic-lc with its adaptation law, against 0.364 and 0.371
-    at the control tick).
+    ``env`` should have a constant H_d, no pushes and no observation noise, and no step limit
+    short of the settling and the return maps, counted in control ticks (e.g.
+    ``max_episode_steps=-1``). None when the closed loop does not sustain an oscillation. A
+    residual wrapper's ``action_repeat`` is set to 1 while the estimate runs, the policy's
+    action held for as many ticks instead (the same motion, section crossings resolved to the
+    control tick: between agent steps 10 ms apart the interpolation of the crossings
+    disagreed with the followed decay, 0.428 against 0.374 per period for elastic-lc with
+    its adaptation law, against 0.364 and 0.371 at the control tick).
     """
     plant = env.unwrapped
     check = getattr(policy, "check_env", None)
