@@ -56,9 +56,9 @@
   ``a = 0`` reproduces the base controller bit for bit (in the adaptive modes: ``a[0] = −1``,
   or every ``a[0]`` where the base's model is right, with ``model_adaptive_nullspace``'s
   force gated off). ``base_randomization`` draws base options anew at every reset (domain
-  randomization over the base's model error, from a generator seeded by ``reset(seed=...)``). A base that fails
-  (no constrained minimum, non-finite torques) ends the episode with ``truncated=True`` and
-  the reason in ``info``.
+  randomization over the base's model error, from a generator seeded by
+  ``reset(seed=...)``). A base that fails (no constrained minimum, non-finite torques) ends
+  the episode with ``truncated=True`` and the reason in ``info``.
 - :class:`TaskFeatures`: appends the task features (H̃, x, ẋ, v) to the observation (which
   already holds the plant state and H_d), the base's own energy error (the energy its model
   assigns to the state, minus H_d) and optionally the base controller's internal state.

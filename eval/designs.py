@@ -30,10 +30,10 @@ Why the residuals look as they do (docs/designs.md has the evidence):
   evaluated (0.9-1.1, training ±12 %).
 - friction-lc + residual, mode ``model_adaptive_nullspace``: the model correction as above
   (model_scale 0.2 covers the +20 % evaluated), and a force along the nullspace direction
-  that acts only below 0.9 H_d. friction-lc stalls from some starts (the arm stops below H_d before π̂
-  has learned the friction, and its pumping torque is proportional to v): at rest there is
-  no energy signal for the law and no torque along the orbit, so the model correction alone
-  cannot restart the arm (test ``test_model_nullspace_residual_restarts_an_arm_at_rest``);
+  that acts only below 0.9 H_d. friction-lc stalls from some starts (the arm stops below
+  H_d before π̂ has learned the friction, and its pumping torque is proportional to v): at
+  rest there is no energy signal for the law and no torque along the orbit, so the model
+  correction alone cannot restart the arm (test ``test_model_nullspace_residual_restarts_an_arm_at_rest``);
   the nullspace force can, without touching the constraint. On the cycle it is gated off:
   the previous residual (mode ``model_nullspace``, a free rate of w) drifted w and kept a
   steady force on the nominal plant, 6-16× worse than friction-lc where it does not stall,
@@ -142,8 +142,8 @@ ANALYTIC_DESIGNS: dict[str, tuple[tuple[str, str, dict[str, Any]], ...]] = {
     FRICTION_ARM: (("friction-lc", "friction-lc", {}), ("rigid-lc", "rigid-lc", {})),
 }
 #: per arm, the analytic adaptive designs: (design, keywords of the residual environment),
-#: evaluated with the residual a ≡ 0 (mode ``model_adaptive``: the adaptation law at its gain
-#: γ, nothing learned)
+#: evaluated with the residual a ≡ 0 (the adaptive modes: the adaptation law at its gain γ,
+#: no force, nothing learned)
 ADAPTIVE_DESIGNS: dict[str, tuple[tuple[str, dict[str, Any]], ...]] = {
     ELASTIC_ARM: (("elastic-lc+adaptation", {"base": "elastic-lc", **_ELASTIC_ADAPTATION}),
                   ("cascaded-full+adaptation",
