@@ -94,6 +94,8 @@ _BASE_MODES = ("link", "link_target", "model", "model_nullspace", "model_adaptiv
 #: the modes that correct the base's model masses
 MODEL_MODES = ("model", "model_nullspace", "model_adaptive", "model_adaptive_nullspace")
 _ADAPTIVE_MODES = ("model_adaptive", "model_adaptive_nullspace")
+#: the model modes that add a nullspace force of their own
+_PUSH_MODES = ("model_nullspace", "model_adaptive_nullspace")
 #: the energy deficits 1 − H/H_d where model_adaptive_nullspace's force starts and reaches its full scale
 PUSH_GATE = (0.1, 0.3)
 
@@ -253,13 +255,13 @@ class ResidualAction(gym.Wrapper):
         modes ``model`` and ``model_adaptive`` add no torque of their own, ``model_nullspace``
         and ``model_adaptive_nullspace`` their nullspace force (:meth:`step` reports the
         difference the model correction makes as well)."""
-        if self.mode in ("nullspace", "model_nullspace", "model_adaptive_nullspace"):
+        if self.mode == "nullspace" or self.mode in _PUSH_MODES:
             push = float(action[-1])
             if self.mode == "model_adaptive_nullspace":
                 push *= self._push_gate(float(obs[self._h_d_index]))
             n_row = self._plant.task.nullspace.projector(obs[self._plant.obs_slices["q"]])
             return (self.scale * push) * n_row
-        if self.mode in ("model", "model_adaptive"):
+        if self.mode in MODEL_MODES:
             return np.zeros_like(self._high)
         return self.scale * action[:len(self._high)]
 
@@ -285,7 +287,7 @@ class ResidualAction(gym.Wrapper):
                     self._w = min(max(self._w + self._dw * float(a[0]), -1.0), 1.0)
                 if model_mode:
                     u_base, u = self._model_torque(self._w)
-                    if self.mode in ("model_nullspace", "model_adaptive_nullspace"):
+                    if self.mode in _PUSH_MODES:
                         u = u + self.residual_torque(a, self._obs)
                     u_res = u - u_base
                 else:

@@ -277,13 +277,13 @@ def closed_loop_floquet(env, policy, settle_seconds: float, seed: int = 0,
     if orbit.period is None:
         return None
     hold = _action_repeat(env)
-    if hold == 1:
-        return _settled_floquet(env, policy, seed, orbit, settle_seconds, min_amplitude, hold)
-    env.set_wrapper_attr("action_repeat", 1)
+    if hold > 1:
+        env.set_wrapper_attr("action_repeat", 1)
     try:
         return _settled_floquet(env, policy, seed, orbit, settle_seconds, min_amplitude, hold)
     finally:
-        env.set_wrapper_attr("action_repeat", hold)
+        if hold > 1:
+            env.set_wrapper_attr("action_repeat", hold)
 
 
 def _settled_floquet(env, policy, seed, orbit, settle_seconds, min_amplitude, hold) -> FloquetResult | None:
