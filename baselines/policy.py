@@ -78,6 +78,7 @@ class AnalyticController(ABC):
         #: the observation and action spaces of the environment the controller was built for
         self.observation_space = plant.observation_space
         self.action_space = plant.action_space
+        self._obs_shape = plant.observation_space.shape
         self.action_low = plant.action_space.low.astype(np.float64)
         self.action_high = plant.action_space.high.astype(np.float64)
         self._parts = tuple(self.obs_slices[name] for name in self.plant_parts)
@@ -136,7 +137,7 @@ class AnalyticController(ABC):
             obs = np.asarray(obs, dtype=np.float64)
         except (TypeError, ValueError):
             raise ValueError(f"{self.name}: observation must be an array of numbers, got {obs!r}") from None
-        if obs.shape != self.observation_space.shape:
+        if obs.shape != self._obs_shape:
             raise ValueError(f"{self.name}: observation must have shape {self.observation_space.shape} "
                              f"({self.env_id}), got {obs.shape}")
         if not math.isfinite(obs.dot(obs)) and not np.isfinite(obs).all():

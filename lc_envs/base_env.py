@@ -207,7 +207,10 @@ class LimitCycleEnv(MujocoEnv):
         self._state_index = np.delete(self._obs_index, np.arange(n_obs)[h_d])
         self._motor_index = _as_slice(self._motor_dofs())
         # views into MuJoCo's state (its buffers live as long as the data): no copies per step
-        self._qpos, self._qvel = self.data.qpos, self.data.qvel
+        self._qpos, self._qvel, self._ctrl = self.data.qpos, self.data.qvel, self.data.ctrl
+        self._paced = render_mode in _PACED_MODES
+        # step ends the episode at t >= episode_seconds - dt / 2 (episode_steps steps)
+        self._t_end = self.config.episode_seconds - 0.5 * self._dt
         self._action_shape = (self.model.nu,)
         self._vmax2 = self.config.max_joint_velocity ** 2
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(n_obs,), dtype=np.float64)
@@ -314,7 +317,7 @@ class LimitCycleEnv(MujocoEnv):
         h_d = self.task.schedule(self.data.time)
         obs = self._get_obs(h_d)
         self._last_obs = obs
-        info = self._task_info(np.zeros(self.model.nu), h_d)
+        info = self._task_info(np.zeros(self.model.nu), h_d, float(self.data.time))
         self._frames = []
         self._next_frame_time = 0.0
         self._take_frame_if_due()
@@ -353,7 +356,7 @@ class LimitCycleEnv(MujocoEnv):
             self._pending.append(u)
             u = self._pending.popleft()
         m, d = self.model, self.data
-        d.ctrl[:] = u
+        self._ctrl[:] = u
         t_expected = d.time + self._dt
         if self.pushes.pushes and self.pushes.due_before(t_expected):
             for _ in range(self.frame_skip):
@@ -370,13 +373,14 @@ class LimitCycleEnv(MujocoEnv):
         h_d = self.task.schedule(t)
         obs = self._get_obs(h_d)
         self._last_obs = obs
-        info = self._task_info(u, h_d)
+        info = self._task_info(u, h_d, t)
         reward = info["reward_energy"] + info["reward_constraint"] + info["reward_effort"]
-        truncated = t >= self.config.episode_seconds - 0.5 * self._dt
+        truncated = t >= self._t_end
         if truncated:
             self._needs_reset = True
             info["truncation_reason"] = "time_limit"
-        self._take_frame_if_due()
+        if self._paced:
+            self._take_frame_if_due()
         return obs, reward, False, truncated, info
 
     def render(self):
@@ -394,7 +398,7 @@ class LimitCycleEnv(MujocoEnv):
 
     def _take_frame_if_due(self) -> None:
         # paced modes: one frame per 1/RENDER_FPS of simulated time, whatever the control period
-        if self.render_mode not in _PACED_MODES or self.data.time < self._next_frame_time - 1e-9:
+        if not self._paced or self.data.time < self._next_frame_time - 1e-9:
             return
         self._next_frame_time += 1.0 / RENDER_FPS
         if self.render_mode == "rgb_array_list":
@@ -414,12 +418,12 @@ class LimitCycleEnv(MujocoEnv):
             raise ValueError(f"action contains NaN or inf: {u.tolist()}")
         return u.clip(self._torque_low, self.torque_limit)
 
-    def _task_info(self, u: np.ndarray, h_d: float) -> dict[str, Any]:
+    def _task_info(self, u: np.ndarray, h_d: float, t: float) -> dict[str, Any]:
         cfg, qvel = self.config, self._qvel
         h, x, xdot, v = self.task.terms(self._qpos[self._q_index], qvel[self._qdot_index])
         h_tilde = h - h_d
         return {
-            "time": float(self.data.time),
+            "time": t,
             "H": h,
             "H_d": h_d,
             "H_tilde": h_tilde,

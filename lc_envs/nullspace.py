@@ -123,20 +123,38 @@ class NullspaceDecomposition:
     """The terms of the decomposition at one state (q, q̇).
 
     Always present: q, qdot, M, x, J, J_dot, Z, Z_scale (the norm of the generalized cross
-    product Z was scaled from), N, Lambda_x, Lambda_n, xdot, v; with ``gamma`` also C,
-    Cz = C Zᵀ and J_dot_z = J̇ Zᵀ. Computed on first access: M_inv,
-    J_pinv (J^{+M}), Z_dot, N_dot, Gamma_xn, Gamma_x, Gamma_n and the full matrices.
+    product Z was scaled from), N, Lambda_n, xdot, v; with ``gamma`` also C, Cz = C Zᵀ and
+    J_dot_z = J̇ Zᵀ (None for a constant J, where J̇ = 0). Computed on first access: Lambda_x
+    (for a constant J, where it is a rank-one update of a Gram matrix), M_inv, J_pinv (J^{+M}),
+    Z_dot, N_dot, Gamma_xn, Gamma_x, Gamma_n and the full matrices.
     """
 
-    __slots__ = ("q", "qdot", "M", "x", "J", "J_dot", "Z", "Z_scale", "N", "Lambda_x", "Lambda_n", "xdot", "v", "C",
-                 "Cz", "J_dot_z", "_j_plus", "_minv", "_z_dot", "_n_dot", "_j_pinv")
+    __slots__ = ("q", "qdot", "M", "x", "J", "J_dot", "Z", "Z_scale", "N", "Lambda_n", "xdot", "v", "C", "Cz",
+                 "J_dot_z", "_lambda_x", "_gram", "_j_plus", "_minv", "_z_dot", "_n_dot", "_j_pinv")
 
-    def __init__(self, q, qdot, M, x, J, J_dot, Z, Z_scale, N, Lambda_x, Lambda_n, xdot, v, j_plus=None,
-                 z_dot=None):
+    def __init__(self, q, qdot, M, x, J, J_dot, Z, Z_scale, N, Lambda_n, xdot, v, lambda_x=None, gram=None,
+                 j_plus=None, z_dot=None):
         self.q, self.qdot, self.M, self.x, self.J, self.J_dot, self.Z_scale = q, qdot, M, x, J, J_dot, Z_scale
-        self.Z, self.N, self.Lambda_x, self.Lambda_n, self.xdot, self.v = Z, N, Lambda_x, Lambda_n, xdot, v
+        self.Z, self.N, self.Lambda_n, self.xdot, self.v = Z, N, Lambda_n, xdot, v
         self.C = self.Cz = self.J_dot_z = self._minv = self._n_dot = self._j_pinv = None
-        self._j_plus, self._z_dot = j_plus, z_dot
+        self._lambda_x, self._gram, self._j_plus, self._z_dot = lambda_x, gram, j_plus, z_dot
+
+    @property
+    def Lambda_x(self) -> np.ndarray:
+        """Λx = (J M⁻¹ Jᵀ)⁻¹ ((n−1) x (n−1)); for a constant J, J⁺ᵀ M J⁺ − b bᵀ / Λn."""
+        if self._lambda_x is None:
+            gram = self._gram
+            b = gram[:-1, -1:]
+            self._lambda_x = gram[:-1, :-1] - b * (b.T / self.Lambda_n)
+        return self._lambda_x
+
+    def Lambda_x_dot(self, y: np.ndarray) -> np.ndarray:
+        """Λx y, without forming Λx where it is not formed yet (a constant J)."""
+        if self._lambda_x is None:
+            gram = self._gram
+            b = gram[:-1, -1]
+            return gram[:-1, :-1].dot(y) - b * (float(b.dot(y)) / self.Lambda_n)
+        return self._lambda_x.dot(y)
 
     @property
     def J_plus(self) -> np.ndarray:
@@ -154,16 +172,23 @@ class NullspaceDecomposition:
         The Γ-coupling is the power-conserving term of Paper F (25); ``xdot_r`` adds Γx ẋ_r to
         the constraint-space force (the sliding PID of Paper F (18)). Needs ``gamma``.
         """
-        v, cz, jdz, lam = self.v, self.Cz, self.J_dot_z, self.Lambda_x
+        v, cz = self.v, self.Cz
         # the terms v Z·Cz of (I − NᵀZ) C q̇_r and of Cz·(q̇ − Zᵀv) cancel
-        along = f_n - float(cz.dot(self.qdot)) + float(jdz.dot(lam.dot(self.xdot)))
+        along = f_n - float(cz.dot(self.qdot))
+        moving = self.J_dot_z is not None  # J̇ ≠ 0: its terms (zero for a constant J are left out)
+        if moving:
+            along += float(self.J_dot_z.dot(self.Lambda_x_dot(self.xdot)))
         if xdot_r is None:  # q̇_r = Zᵀ v
-            return tau0 + v * cz + self.J.T.dot(f_x - v * lam.dot(jdz)) + self.N * along
+            if moving:
+                f_x = f_x - v * self.Lambda_x_dot(self.J_dot_z)
+            return tau0 + v * cz + self.J.T.dot(f_x) + self.N * along
         jp_xr = self.J_plus.dot(xdot_r)
         qdot_r_x = jp_xr - self.Z * float(self.N.dot(jp_xr))  # J^{+M} ẋ_r; q̇_r = this + Zᵀ v
         c_qr = self.C.dot(qdot_r_x)
         along -= float(self.Z.dot(c_qr))
-        return tau0 + c_qr + v * cz + self.J.T.dot(f_x - lam.dot(self.J_dot.dot(qdot_r_x) + v * jdz)) + self.N * along
+        if moving:
+            f_x = f_x - self.Lambda_x_dot(self.J_dot.dot(qdot_r_x) + v * self.J_dot_z)
+        return tau0 + c_qr + v * cz + self.J.T.dot(f_x) + self.N * along
 
     # --- terms computed on first access -------------------------------------------------------
 
@@ -202,6 +227,8 @@ class NullspaceDecomposition:
     @property
     def Gamma_xn(self) -> np.ndarray:
         """Γxn = Λx (J M⁻¹ C − J̇) Zᵀ = J^{+M}ᵀ C Zᵀ − Λx J̇ Zᵀ."""
+        if self.J_dot_z is None:
+            return self.J_pinv.T @ self.Cz
         return self.J_pinv.T @ self.Cz - self.Lambda_x @ self.J_dot_z
 
     @property
@@ -264,9 +291,9 @@ class NullspaceTerms:
             self._z, self._z_scale = _cross_base(jac)
             self._zero_dot = np.zeros_like(jac)
             self._zero_z_dot = np.zeros(model.nq)
-            self._zero_m = np.zeros(constraint.dim)
             # [J⁺, Zᵀ] = [J; Z]⁻¹, constant: Λx, Λn and M Zᵀ from one Gram matrix per state
             self._basis = np.linalg.inv(np.vstack([jac, self._z]))
+            self._basis_t = self._basis.T.copy()
             self._j_plus = self._basis[:, :-1]
             self._rows[1] = self._z
 
@@ -317,22 +344,21 @@ class NullspaceTerms:
         x, jac, jac_dot, z, z_scale = self._base(q, qdot)
         if self.constant:
             w = m.dot(self._basis)  # M [J⁺, Zᵀ]
-            gram = self._basis.T.dot(w)
-            lambda_n = float(gram[-1, -1])
-            b = gram[:-1, -1]
-            lambda_x = gram[:-1, :-1] - np.outer(b, b / lambda_n)
+            gram = self._basis_t.dot(w)  # [[J⁺ᵀ M J⁺, b], [bᵀ, Λn]]: Λx = J⁺ᵀ M J⁺ − b bᵀ / Λn
+            lambda_n = gram.item(-1)
+            lambda_x = None
             mz = w[:, -1]
             j_plus, z_dot = self._j_plus, self._zero_z_dot
         else:
             mz = m.dot(z)
             lambda_n = float(z.dot(mz))
             lambda_x = small_inverse(jac.dot(model.mass_matrix_inverse(q)).dot(jac.T))
-            j_plus = z_dot = None
+            gram = j_plus = z_dot = None
         n_row = mz / lambda_n
-        dec = NullspaceDecomposition(q, qdot, m, x, jac, jac_dot, z, z_scale, n_row, lambda_x, lambda_n,
-                                     jac.dot(qdot), float(n_row.dot(qdot)), j_plus, z_dot)
+        dec = NullspaceDecomposition(q, qdot, m, x, jac, jac_dot, z, z_scale, n_row, lambda_n, jac.dot(qdot),
+                                     float(n_row.dot(qdot)), lambda_x, gram, j_plus, z_dot)
         if gamma:
             c = model.coriolis_matrix(q, qdot)
             dec.C, dec.Cz = c, c.dot(z)
-            dec.J_dot_z = self._zero_m if self.constant else jac_dot.dot(z)
+            dec.J_dot_z = None if self.constant else jac_dot.dot(z)
         return dec
