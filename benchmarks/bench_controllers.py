@@ -17,12 +17,12 @@ import cProfile
 import pstats
 import time
 
-import gymnasium as gym
 import mujoco
 import numpy as np
 
 from baselines import controller_names, make_controller
 from lc_envs import PLANT_IDS
+from lc_envs.registration import make_env
 
 BLOCKS = 10
 
@@ -33,7 +33,7 @@ def bench(env_id: str, name: str, steps: int) -> tuple[float, float, float]:
     Blocks of closed-loop ticks alternate with blocks of raw ``mj_step`` x frame_skip on a
     copy of the plant's data, so that the ratios hold however the machine's speed drifts.
     """
-    env = gym.make(env_id, episode_seconds=1e9, max_episode_steps=-1).unwrapped
+    env = make_env(env_id, episode_seconds=1e9).unwrapped
     ctrl = make_controller(name, env)
     obs, _ = env.reset(seed=0)
     ctrl.reset(obs)
@@ -60,7 +60,7 @@ def bench(env_id: str, name: str, steps: int) -> tuple[float, float, float]:
 
 
 def profile(env_id: str, name: str, steps: int) -> None:
-    env = gym.make(env_id, episode_seconds=1e9, max_episode_steps=-1).unwrapped
+    env = make_env(env_id, episode_seconds=1e9).unwrapped
     ctrl = make_controller(name, env)
     obs, _ = env.reset(seed=0)
     ctrl.reset(obs)

@@ -1,14 +1,14 @@
 """Cost of one environment step against the raw physics it wraps, as ratios.
 
-    python benchmarks/bench_step.py [--seconds 3] [--markdown]
+    python benchmarks/bench_step.py [--seconds 3]
 
 For each plant: ``mujoco.mj_step`` on the same model advancing one control period
 (``frame_skip`` physics steps: the raw physics of a control tick), the unwrapped
-``env.step``, and ``env.step`` through ``gym.make`` (with Gymnasium's wrappers), all with a
-zero action, in µs per control tick and as multiples of the raw physics. The difference
-between the unwrapped step and the raw physics is the task layer (energy, constraint,
-nullspace velocity for ``info`` and the reward) and the Python step loop. The ratios are
-what to compare across machines.
+``env.step``, and ``env.step`` through ``gym.make`` with Gymnasium's wrappers but the
+``TimeLimit`` (:func:`lc_envs.registration.make_env`), all with a zero action, in µs per
+control tick and as multiples of the raw physics. The difference between the unwrapped step
+and the raw physics is the task layer (energy, constraint, nullspace velocity for ``info``
+and the reward) and the Python step loop. The ratios are what to compare across machines.
 """
 
 from __future__ import annotations
@@ -17,11 +17,11 @@ import argparse
 import time
 from collections.abc import Callable
 
-import gymnasium as gym
 import mujoco
 import numpy as np
 
 from lc_envs import PLANT_IDS
+from lc_envs.registration import make_env
 
 
 def per_call(fns: dict[str, Callable[[], object]], seconds: float, block: int = 200) -> dict[str, float]:
@@ -41,7 +41,7 @@ def per_call(fns: dict[str, Callable[[], object]], seconds: float, block: int = 
 
 def bench(env_id: str, seconds: float) -> dict[str, float]:
     """µs per control tick of the raw physics, the unwrapped step and the wrapped step."""
-    wrapped = gym.make(env_id, episode_seconds=1e9)
+    wrapped = make_env(env_id, episode_seconds=1e9)
     wrapped.reset(seed=0)
     env = wrapped.unwrapped
     zero = np.zeros(env.action_space.shape)

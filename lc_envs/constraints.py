@@ -106,6 +106,9 @@ class JointCoupling(Constraint):
         self.A = a
         self._jac_dot = np.zeros_like(a)
 
+    def value(self, model, q):
+        return self.A.dot(q - self.q_d)
+
     def value_jacobian(self, model, q):
         return self.A.dot(q - self.q_d), self.A
 
