@@ -26,6 +26,23 @@ def test_decomposition_identities(env, rng):
         np.testing.assert_allclose(env.task.nullspace.kinetic_energy_split(q, qdot), (ke_x, ke_n), rtol=1e-9, atol=1e-14)
 
 
+def test_lambda_x_product_without_forming_it(env, rng):
+    """Λx y = (J M⁻¹ Jᵀ)⁻¹ y, from a fresh decomposition (where J is constant Λx is not formed
+    yet and the product takes the rank-one form) and from the formed Λx; J⁺ᵀ M J⁺ y, the
+    product without the rank-one term, is not it."""
+    m = env.task.constraint.dim
+    for q, qdot in random_link_states(env, rng, 10, spread=0.2):
+        y = rng.standard_normal(m)
+        d = env.task.nullspace.evaluate(q, qdot)
+        expected = np.linalg.solve(d.J @ np.linalg.inv(d.M) @ d.J.T, y)
+        np.testing.assert_allclose(d.Lambda_x_dot(y), expected, rtol=1e-9)
+        np.testing.assert_allclose(d.Lambda_x @ y, expected, rtol=1e-9)
+        np.testing.assert_allclose(d.Lambda_x_dot(y), expected, rtol=1e-9)
+        assert (d.J_dot_z is None) == env.task.constraint.constant_jacobian
+        j_plus = d.J_plus
+        assert np.linalg.norm(j_plus.T @ d.M @ j_plus @ y - expected) > 1e-3 * np.linalg.norm(expected)
+
+
 def test_gamma_blocks_from_the_general_transformation(env, rng):
     """Γ = J_N⁻ᵀ (C − M J_N⁻¹ J̇_N) J_N⁻¹ has Γnx = −Γxnᵀ and the paper's other blocks."""
     for q, qdot in random_link_states(env, rng, 10, spread=0.2):
