@@ -68,7 +68,7 @@ class FrictionCompensatedController(AnalyticController):
         s_r = g.Q_s * self.sigma + s_tilde
         xdot_r = dec.xdot - s_r
         xddot_r = -g.D_s * dec.xdot - g.kappa * self.s_d - g.Q_s * sgn
-        f_x = dec.Lambda_x_dot(xddot_r) - g.K_s * s_r  # + Γx ẋ_r, added by task_torque
+        f_x = dec.Lambda_x_times(xddot_r) - g.K_s * s_r  # + Γx ẋ_r, added by task_torque
 
         # nullspace: energy regulation with adaptive friction compensation
         h = self.task.energy(q, qdot, dec.M)

@@ -148,7 +148,7 @@ class NullspaceDecomposition:
             self._lambda_x = gram[:-1, :-1] - b * (b.T / self.Lambda_n)
         return self._lambda_x
 
-    def Lambda_x_dot(self, y: np.ndarray) -> np.ndarray:
+    def Lambda_x_times(self, y: np.ndarray) -> np.ndarray:
         """Λx y, without forming Λx where it is not formed yet (a constant J)."""
         if self._lambda_x is None:
             gram = self._gram
@@ -175,19 +175,19 @@ class NullspaceDecomposition:
         v, cz = self.v, self.Cz
         # the terms v Z·Cz of (I − NᵀZ) C q̇_r and of Cz·(q̇ − Zᵀv) cancel
         along = f_n - float(cz.dot(self.qdot))
-        moving = self.J_dot_z is not None  # J̇ ≠ 0: its terms (zero for a constant J are left out)
+        moving = self.J_dot_z is not None  # J varies: the J̇ terms (zero for a constant J, left out there)
         if moving:
-            along += float(self.J_dot_z.dot(self.Lambda_x_dot(self.xdot)))
+            along += float(self.J_dot_z.dot(self.Lambda_x_times(self.xdot)))
         if xdot_r is None:  # q̇_r = Zᵀ v
             if moving:
-                f_x = f_x - v * self.Lambda_x_dot(self.J_dot_z)
+                f_x = f_x - v * self.Lambda_x_times(self.J_dot_z)
             return tau0 + v * cz + self.J.T.dot(f_x) + self.N * along
         jp_xr = self.J_plus.dot(xdot_r)
         qdot_r_x = jp_xr - self.Z * float(self.N.dot(jp_xr))  # J^{+M} ẋ_r; q̇_r = this + Zᵀ v
         c_qr = self.C.dot(qdot_r_x)
         along -= float(self.Z.dot(c_qr))
         if moving:
-            f_x = f_x - self.Lambda_x_dot(self.J_dot.dot(qdot_r_x) + v * self.J_dot_z)
+            f_x = f_x - self.Lambda_x_times(self.J_dot.dot(qdot_r_x) + v * self.J_dot_z)
         return tau0 + c_qr + v * cz + self.J.T.dot(f_x) + self.N * along
 
     # --- terms computed on first access -------------------------------------------------------

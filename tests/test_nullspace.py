@@ -35,9 +35,9 @@ def test_lambda_x_product_without_forming_it(env, rng):
         y = rng.standard_normal(m)
         d = env.task.nullspace.evaluate(q, qdot)
         expected = np.linalg.solve(d.J @ np.linalg.inv(d.M) @ d.J.T, y)
-        np.testing.assert_allclose(d.Lambda_x_dot(y), expected, rtol=1e-9)
+        np.testing.assert_allclose(d.Lambda_x_times(y), expected, rtol=1e-9)
         np.testing.assert_allclose(d.Lambda_x @ y, expected, rtol=1e-9)
-        np.testing.assert_allclose(d.Lambda_x_dot(y), expected, rtol=1e-9)
+        np.testing.assert_allclose(d.Lambda_x_times(y), expected, rtol=1e-9)
         assert (d.J_dot_z is None) == env.task.constraint.constant_jacobian
         j_plus = d.J_plus
         assert np.linalg.norm(j_plus.T @ d.M @ j_plus @ y - expected) > 1e-3 * np.linalg.norm(expected)
