@@ -259,7 +259,7 @@ class ResidualAction(gym.Wrapper):
             push = float(action[-1])
             if self.mode == "model_adaptive_nullspace":
                 push *= self._push_gate(float(obs[self._h_d_index]))
-            n_row = self._plant.task.nullspace.projector(obs[self._plant.obs_slices["q"]])
+            n_row = self._plant.task.nullspace.projector(obs[self._q_slice])
             return (self.scale * push) * n_row
         if self.mode in MODEL_MODES:
             return np.zeros_like(self._high)

@@ -379,8 +379,7 @@ class LimitCycleEnv(MujocoEnv):
         if truncated:
             self._needs_reset = True
             info["truncation_reason"] = "time_limit"
-        if self._paced:
-            self._take_frame_if_due()
+        self._take_frame_if_due()
         return obs, reward, False, truncated, info
 
     def render(self):
