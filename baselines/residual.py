@@ -509,8 +509,9 @@ def _find_residual(env: gym.Env) -> ResidualAction | None:
     return None
 
 
-_WRAPPER_KEYS = ("base", "scale", "mode", "action_repeat", "base_kwargs", "base_state", "target_scale",
-                 "base_randomization", "model_scale", "model_rate", "model_gain")
+#: ResidualAction's keyword options, passed on as given
+_WRAPPER_OPTIONS = ("base_kwargs", "target_scale", "base_randomization", "model_scale", "model_rate", "model_gain")
+_WRAPPER_KEYS = ("base", "scale", "mode", "action_repeat", "base_state", *_WRAPPER_OPTIONS)
 #: the residual ids' defaults, sized for learning: 10 s episodes from seeded random starts,
 #: the agent acting every 10 control ticks (100 Hz): 1000 agent steps per episode
 RESIDUAL_DEFAULTS = {"episode_seconds": 10.0, "initial_state": "random", "action_repeat": 10}
@@ -542,10 +543,8 @@ def make_residual_env(plant_id: str, **kwargs: Any) -> gym.Env:
         scale = float(np.max(plant.unwrapped.torque_limit))
     else:
         scale = defaults["scale"][mode]
-    env = ResidualAction(plant, base, scale, mode=mode, action_repeat=wrapper["action_repeat"],
-                         base_kwargs=wrapper.get("base_kwargs"), target_scale=wrapper.get("target_scale", 0.3),
-                         base_randomization=wrapper.get("base_randomization"),
-                         model_scale=wrapper.get("model_scale", 0.2), model_rate=wrapper.get("model_rate", 1.0),
-                         model_gain=wrapper.get("model_gain", 5.0))
+    # the options not given keep ResidualAction's own defaults
+    options = {k: wrapper[k] for k in _WRAPPER_OPTIONS if k in wrapper}
+    env = ResidualAction(plant, base, scale, mode=mode, action_repeat=wrapper["action_repeat"], **options)
     check_episode_steps(residual_id(plant_id), env.episode_steps)
     return TaskFeatures(env, base_state=bool(wrapper.get("base_state", False)))

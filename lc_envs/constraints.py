@@ -110,10 +110,10 @@ class JointCoupling(Constraint):
         return self.A.dot(q - self.q_d)
 
     def value_jacobian(self, model, q):
-        return self.A.dot(q - self.q_d), self.A
+        return self.value(model, q), self.A
 
     def evaluate(self, model, q, qdot):
-        return self.A.dot(q - self.q_d), self.A, self._jac_dot
+        return self.value(model, q), self.A, self._jac_dot
 
 
 def project_to_submanifold(constraint: Constraint, model: RigidBodyModel, q: np.ndarray,
