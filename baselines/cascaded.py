@@ -60,9 +60,17 @@ class CascadedController(AnalyticController):
         self.B = plant.motor_inertia.copy()
         self.rigid = RigidLimitCycleController(
             env, RigidGains(K_H=g.K_H, K_x=g.K_x, D_x=g.D_x, model_mass_scale=g.model_mass_scale))
-        self.model = self.rigid.model
+        # one model for both laws (an adapting controller rescales it in place)
+        self.rigid.model, self.rigid.task = self.model, self.task
         self.loop = SpringTorqueLoop(self.K, self.B, g.K_tau, g.D_tau, self.dt, g.discretization)
         self._tau_des_ddot_prev = np.full(len(self.K), np.nan)  # no previous tick yet
+
+    def _drive_torque(self, parts: tuple[np.ndarray, ...], command: np.ndarray) -> np.ndarray:
+        return self.K * (parts[2] - parts[0])
+
+    def _model_changed(self) -> None:
+        super()._model_changed()
+        self.rigid.task = self.task
 
     def _reset(self, q: np.ndarray, qdot: np.ndarray, theta: np.ndarray, theta_dot: np.ndarray) -> None:
         self._tau_des_ddot_prev = np.full(len(self.K), np.nan)

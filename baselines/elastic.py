@@ -93,6 +93,13 @@ class ElasticLimitCycleController(AnalyticController):
         self._q_bar_prev = self.q_bar
         self._tau_d_ddot_prev = np.full(len(self.K), np.nan)  # no previous tick yet
 
+    def _drive_torque(self, parts: tuple[np.ndarray, ...], command: np.ndarray) -> np.ndarray:
+        return self.K * (parts[2] - parts[0])
+
+    def _model_changed(self) -> None:
+        super()._model_changed()
+        self.q_bar_d = self.minimizer.solve(self.potential, self.q_bar_d)
+
     # --- pieces of the control law ----------------------------------------------------------
 
     def input_function(self, q: np.ndarray, qdot: np.ndarray, eta: np.ndarray) -> np.ndarray:

@@ -156,12 +156,21 @@ class Gains:
     Attributes:
         model_mass_scale: factor on the link masses and inertias of the controller's model
             (one or per link, > 0); 1 is the plant's nominal model.
+        adaptation: correct the model online from the measured energy balance
+            (:mod:`baselines.adaptation`; the design ``<controller>+adaptation``).
+        adaptation_window: length of one window of the energy balance [s].
+        adaptation_prior: prior standard deviation of each link's scale (relative).
+        adaptation_noise: standard deviation of one window's energy balance [J].
     """
 
     #: registry name of the controller these gains are for (for error messages)
     controller: ClassVar[str] = ""
 
     model_mass_scale: Any = _gain(_Array("diagonal", "n"), 1.0, "–")
+    adaptation: bool = flag(False, doc="adapt the model's link scales from the measured energy balance")
+    adaptation_window: float = scalar(0.1, unit="s", strict=True, doc="window of the energy balance")
+    adaptation_prior: float = scalar(0.3, strict=True, doc="prior standard deviation of a link scale")
+    adaptation_noise: float = scalar(1e-3, unit="J", strict=True, doc="standard deviation of a window's balance")
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):

@@ -34,7 +34,9 @@ from abc import ABC, abstractmethod
 from typing import Any, ClassVar
 
 import numpy as np
+import pinocchio as pin
 
+from baselines.adaptation import EnergyBalanceEstimator
 from baselines.gains import DEFAULT_GAINS, Gains
 from lc_envs.base_env import LimitCycleEnv
 
@@ -84,18 +86,33 @@ class AnalyticController(ABC):
         self._parts = tuple(self.obs_slices[name] for name in self.plant_parts)
         self._h_d_index = self.obs_slices["H_d"].start
         self._ready = False
-        self.model = plant.dynamics if self.gains.nominal_model else plant.dynamics.perturbed(self.gains.model_mass_scale)
+        adaptive = self.gains.adaptation
+        # an adapting controller rescales its model in place: it needs a copy of its own
+        own = adaptive or not self.gains.nominal_model
+        self.model = plant.dynamics.perturbed(self.gains.model_mass_scale) if own else plant.dynamics
+        self._plant_task = plant.task
         #: the task as the controller's model sees it (its energy, nullspace terms, q̄)
         self.task = plant.task.for_model(self.model)
         self._last: dict[str, Any] = {}
         self._batch: list[AnalyticController] = []
+        #: the model's online correction (None unless ``adaptation``)
+        self.adaptation: EnergyBalanceEstimator | None = None
+        if adaptive:
+            window = max(1, round(self.gains.adaptation_window / self.dt))
+            self.adaptation = EnergyBalanceEstimator(self.model, self.dt, window, self.gains.adaptation_prior,
+                                                     self.gains.adaptation_noise, friction="theta" not in self.plant_parts)
+            self._prior_inertias = [self.model.model.inertias[j].copy() for j in range(1, self.model.model.njoints)]
 
     # --- one episode, one observation -----------------------------------------------------
 
     def reset(self, obs: np.ndarray) -> None:
         """Initialize the internal state from the first observation of an episode."""
         obs = self._checked(obs)
-        self._reset(*(obs[s] for s in self._parts))
+        parts = tuple(obs[s] for s in self._parts)
+        if self.adaptation is not None:
+            self.adaptation.reset(parts[0], parts[1])
+            self._set_link_scale(self.adaptation.link_scale)
+        self._reset(*parts)
         self._last = {}
         self._ready = True
 
@@ -115,11 +132,38 @@ class AnalyticController(ABC):
             if link_torque.shape != self.action_low.shape or not np.isfinite(link_torque).all():
                 raise ValueError(f"{self.name}: link_torque must be {self.action_low.shape[0]} finite torques [N m], "
                                  f"got {link_torque.tolist()}")
-        u = self._act(*(obs[s] for s in self._parts), float(obs[self._h_d_index]), link_torque)
+        parts = tuple(obs[s] for s in self._parts)
+        if self.adaptation is not None:
+            scale = self.adaptation.tick(parts[0], parts[1], self._drive_torque(parts, self.adaptation.tau))
+            if scale is not None:
+                self._set_link_scale(scale)
+        u = self._act(*parts, float(obs[self._h_d_index]), link_torque)
         if not math.isfinite(u.dot(u)) and not np.isfinite(u).all():
             # _act commits the internal state only after the torques are computed; roll back
             raise ValueError(f"{self.name}: the control law gave non-finite torques {u.tolist()} for this state")
+        if self.adaptation is not None:
+            # the plant applies the command clipped to its limits, which the controller knows
+            self.adaptation.start_torque(self._drive_torque(parts, np.clip(u, self.action_low, self.action_high)))
         return u
+
+    def _drive_torque(self, parts: tuple[np.ndarray, ...], command: np.ndarray) -> np.ndarray:
+        """The torque the drive applies to the links [N m] at the measured state, under a held
+        motor command: the command itself on a rigid-joint arm, the spring torque K(θ − q) on an
+        elastic-joint one (whatever the command)."""
+        return command
+
+    def _set_link_scale(self, scale: np.ndarray) -> None:
+        """Rescale the links of the controller's model in place, relative to its prior model
+        (``model_mass_scale``), and refresh what depends on the model."""
+        model = self.model.model
+        for jid, (inertia, s) in enumerate(zip(self._prior_inertias, scale), start=1):
+            model.inertias[jid] = pin.Inertia(inertia.mass * s, inertia.lever, inertia.inertia * s)
+        self._model_changed()
+
+    def _model_changed(self) -> None:
+        """Refresh the model-dependent parts after the model's parameters changed (the task's q̄
+        and U(q̄); subclasses add their own)."""
+        self.task = self._plant_task.for_model(self.model)
 
     @abstractmethod
     def _reset(self, *parts: np.ndarray) -> None:
@@ -159,13 +203,20 @@ class AnalyticController(ABC):
         return dict(self._last)
 
     def state_dict(self) -> dict[str, np.ndarray]:
-        """A copy of the internal state ξ (to restore it later, e.g. for return maps)."""
-        return {name: np.array(getattr(self, name), dtype=float, copy=True) for name in self.state_attributes}
+        """A copy of the internal state ξ (to restore it later, e.g. for return maps); with
+        ``adaptation``, the estimator's state too (keys ``_adaptation.*``)."""
+        state = {name: np.array(getattr(self, name), dtype=float, copy=True) for name in self.state_attributes}
+        if self.adaptation is not None:
+            state.update({f"_adaptation.{k}": v for k, v in self.adaptation.state_dict().items()})
+        return state
 
     def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
-        """Restore an internal state from ``state_dict``."""
+        """Restore an internal state from ``state_dict`` (and the model it was computed with)."""
         for name in self.state_attributes:
             setattr(self, name, np.array(state[name], dtype=float, copy=True))
+        if self.adaptation is not None:
+            self.adaptation.load_state_dict({k: state[f"_adaptation.{k}"] for k in self.adaptation.state_keys})
+            self._set_link_scale(self.adaptation.link_scale)
 
     def check_env(self, env) -> None:
         """Raise ValueError if ``env`` is not an environment of the kind the controller was built for.
@@ -205,6 +256,10 @@ class AnalyticController(ABC):
         return (actions[0] if single else actions), state
 
     def _fresh_copy(self) -> AnalyticController:
+        if self.adaptation is not None:  # the model changes with the episode's estimate
+            clone = copy.deepcopy(self)
+            clone._batch = []
+            return clone
         # models and scratch data are shared (used one call at a time); reset() allocates
         # the internal state anew
         clone = copy.copy(self)

@@ -16,7 +16,7 @@ from baselines.gains import DEFAULT_GAINS
 from baselines.policy import AnalyticController
 from baselines.rigid import RigidLimitCycleController
 
-__all__ = ["CONTROLLERS", "controller_names", "make_controller"]
+__all__ = ["ADAPTATION_SUFFIX", "CONTROLLERS", "controller_names", "make_controller"]
 
 CONTROLLERS: dict[str, type[AnalyticController]] = {
     cls.name: cls for cls in (RigidLimitCycleController, FrictionCompensatedController, ElasticLimitCycleController,
@@ -31,8 +31,20 @@ def controller_names(env_id: str | None = None) -> list[str]:
     return sorted(name for (eid, name) in DEFAULT_GAINS if eid == env_id)
 
 
+#: the suffix of a controller name that switches its model adaptation on
+ADAPTATION_SUFFIX = "+adaptation"
+
+
 def make_controller(name: str, env, **overrides: Any) -> AnalyticController:
-    """Build controller ``name`` for ``env`` with its default gains, updated by ``overrides``."""
+    """Build controller ``name`` for ``env`` with its default gains, updated by ``overrides``.
+
+    ``"<name>+adaptation"`` is ``name`` with ``adaptation=True``: its model corrected online
+    from the measured energy balance (:mod:`baselines.adaptation`).
+    """
+    if isinstance(name, str) and name.endswith(ADAPTATION_SUFFIX):
+        if overrides.get("adaptation", True) is not True:
+            raise ValueError(f"{name!r} adapts its model: adaptation={overrides['adaptation']!r} contradicts it")
+        name, overrides = name[:-len(ADAPTATION_SUFFIX)], {**overrides, "adaptation": True}
     if name not in CONTROLLERS:
         raise ValueError(f"unknown controller {name!r}; available: {', '.join(sorted(CONTROLLERS))}")
     env_id = getattr(getattr(env, "unwrapped", None), "env_id", None)
