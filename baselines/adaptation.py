@@ -26,12 +26,19 @@ torque K(θ_m − q) of the measured motor and link angles on an elastic-joint a
 (3a); springs and motor inertias are known). ∫ |q̇| dt is Σ |Δq| (exact while q̇ keeps its
 sign over a tick).
 
-**Estimate.** Each window adds one row r θ = b to a regularized least-squares problem: the
-prior is the controller's model (θ = 1, standard deviation ``adaptation_prior`` per link)
-and no friction (π = 0, standard deviation 1 N m s/rad, N m), the rows are weighted by the
-balance's noise ``adaptation_noise`` [J]:
+**Estimate.** Each window adds one row r θ = b to a regularized least-squares problem
+(the posterior mean under a Gaussian prior):
 
-    θ̂ = argmin Σ_k (r_k θ − b_k)² / σ_b² + ‖θ − 1‖² / σ_θ² + ‖π‖² / σ_π²,
+    θ̂ = argmin Σ_k (r_k θ − b_k)² / σ_b,k² + (θ − 1)ᵀ Σ_θ⁻¹ (θ − 1) + ‖π‖² / σ_π².
+
+The prior is the controller's model: θ = s 1 + δ with a common scale s of standard
+deviation σ = ``adaptation_prior`` and each link's own deviation δ_i of standard deviation
+:data:`LINK_SPREAD` σ (Σ_θ = σ² (11ᵀ + 0.04 I)), and no friction (σ_π = 1 N m s/rad, N m).
+A common error of all links is learned from the first windows; a link's own error needs the
+data to outweigh the tighter prior, which it does where the cycle excites that link apart
+from the others. σ_b,k² is the larger of ``adaptation_noise``² and the mean square of the
+windows' prediction errors so far: under measurement noise (which enters both sides of the
+balance) the data weigh less, and the estimate stays nearer the prior.
 
 solved from the accumulated normal equations at the end of every window, then bounded:
 θ̂ ∈ [0.5, 2] (:data:`SCALE_BOUNDS`), π̂ ≤ 0.
@@ -56,10 +63,12 @@ import pinocchio as pin
 
 from lc_envs.dynamics import RigidBodyModel
 
-__all__ = ["SCALE_BOUNDS", "EnergyBalanceEstimator"]
+__all__ = ["LINK_SPREAD", "SCALE_BOUNDS", "EnergyBalanceEstimator"]
 
 #: bounds of the link scales θ̂ relative to the prior model
 SCALE_BOUNDS = (0.5, 2.0)
+#: prior standard deviation of a link's own scale, relative to that of the common scale
+LINK_SPREAD = 0.2
 #: prior standard deviation of the friction parameters [N m s/rad, N m]
 _FRICTION_PRIOR = 1.0
 
@@ -80,7 +89,7 @@ class EnergyBalanceEstimator:
     """
 
     #: the arrays of the estimator's state
-    state_keys = ("normal", "moment", "estimate", "energy0", "work", "viscous", "coulomb", "ticks", "q", "qdot",
+    state_keys = ("normal", "moment", "estimate", "noise", "windows", "energy0", "work", "viscous", "coulomb", "ticks", "q", "qdot",
                   "tau")
 
     def __init__(self, prior: RigidBodyModel, dt: float, window: int, prior_std: float, noise_std: float,
@@ -93,10 +102,13 @@ class EnergyBalanceEstimator:
         self.window = int(window)
         self.friction = bool(friction)
         size = 3 * self.n if friction else self.n
-        sigma = np.concatenate([np.full(self.n, prior_std), np.full(size - self.n, _FRICTION_PRIOR)])
-        self._prior_precision = np.diag(1.0 / sigma**2)
+        covariance = np.diag(np.concatenate([np.full(self.n, (LINK_SPREAD * prior_std) ** 2),
+                                             np.full(size - self.n, _FRICTION_PRIOR ** 2)]))
+        covariance[:self.n, :self.n] += prior_std ** 2  # the common scale of all links
+        self._prior_precision = np.linalg.inv(covariance)
         self._prior_mean = np.concatenate([np.ones(self.n), np.zeros(size - self.n)])
-        self._weight = 1.0 / noise_std**2
+        self._noise_floor = float(noise_std) ** 2
+        self.reset(np.zeros(self.n), np.zeros(self.n))
 
     @property
     def link_scale(self) -> np.ndarray:
@@ -115,6 +127,7 @@ class EnergyBalanceEstimator:
         self.normal = self._prior_precision.copy()
         self.moment = self._prior_precision.dot(self._prior_mean)
         self.estimate = self._prior_mean.copy()
+        self.noise, self.windows = np.zeros(1), np.zeros(1)
         self._open(q, qdot)
         self.tau = np.full(self.n, np.nan)  # no command yet
 
@@ -148,8 +161,14 @@ class EnergyBalanceEstimator:
         row = energy - self.energy0
         if self.friction:
             row = np.concatenate([row, -self.viscous, -self.coulomb])
-        self.normal = self.normal + self._weight * np.outer(row, row)
-        self.moment = self.moment + (self._weight * float(self.work[0])) * row
+        # the balance's noise: the larger of the floor and the mean square of the windows'
+        # prediction errors so far, so that noisy measurements weigh less against the prior
+        error = float(row.dot(self.estimate)) - float(self.work[0])
+        self.windows += 1.0
+        self.noise += (error * error - self.noise) / self.windows
+        weight = 1.0 / max(self._noise_floor, float(self.noise[0]))
+        self.normal = self.normal + weight * np.outer(row, row)
+        self.moment = self.moment + (weight * float(self.work[0])) * row
         estimate = np.linalg.solve(self.normal, self.moment)
         estimate[:self.n] = np.clip(estimate[:self.n], *SCALE_BOUNDS)
         estimate[self.n:] = np.minimum(estimate[self.n:], 0.0)

@@ -7,6 +7,11 @@ Each condition is a change from the nominal set-up of one or both arms:
 - ``model-mass-10%``, ``model-mass+10%`` (ElasticArm), ``model-mass+20%`` (FrictionArm):
   every link mass and inertia of the controller's model scaled by 0.9, 1.1 or 1.2, the
   plant nominal (a residual's base gets the same model);
+- ``model-mass+25%`` (ElasticArm), ``model-mass+35%`` (FrictionArm): the same at 1.25 and
+  1.35, beyond the range the residuals were trained on;
+- ``model-payload`` (ElasticArm), ``model-forearm-30%`` (FrictionArm): errors that are not a
+  common scale, a load the model lacks: the model's last link × 0.77 on ElasticArm (the
+  plant's is 30 % heavier), the last three links × 0.7 on FrictionArm;
 - ``delay-3``: the motors apply the command of three control periods earlier (3 ms);
 - ``obs-noise``: Gaussian noise of standard deviation 0.002 (rad, rad/s) on every measured
   joint angle and velocity;
@@ -72,6 +77,14 @@ CONDITIONS: dict[str, Condition] = {c.name: c for c in (
               controller_kwargs={"model_mass_scale": 1.1}),
     Condition("model-mass+20%", "controller model: link masses and inertias x 1.2", (FRICTION_ARM,),
               controller_kwargs={"model_mass_scale": 1.2}),
+    Condition("model-mass+25%", "controller model: link masses and inertias x 1.25 (beyond the training range)",
+              (ELASTIC_ARM,), controller_kwargs={"model_mass_scale": 1.25}),
+    Condition("model-payload", "controller model: the last link's mass and inertia x 0.77 (a payload it lacks)",
+              (ELASTIC_ARM,), controller_kwargs={"model_mass_scale": [1.0, 1.0, 0.77]}),
+    Condition("model-mass+35%", "controller model: link masses and inertias x 1.35 (beyond the training range)",
+              (FRICTION_ARM,), controller_kwargs={"model_mass_scale": 1.35}),
+    Condition("model-forearm-30%", "controller model: the last three links' masses and inertias x 0.7 (a payload it lacks)",
+              (FRICTION_ARM,), controller_kwargs={"model_mass_scale": [1.0, 1.0, 1.0, 0.7, 0.7, 0.7]}),
     Condition("delay-3", "actuation delay of 3 control periods (3 ms)", _BOTH, env_kwargs={"action_delay": 3}),
     Condition("obs-noise", "measurement noise, std 0.002 rad and rad/s", _BOTH, env_kwargs={"obs_noise": 0.002}),
     Condition("friction-x2", "plant friction f_v = f_c = 0.5 (twice the default), unknown to the controllers",

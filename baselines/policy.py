@@ -141,10 +141,18 @@ class AnalyticController(ABC):
         if not math.isfinite(u.dot(u)) and not np.isfinite(u).all():
             # _act commits the internal state only after the torques are computed; roll back
             raise ValueError(f"{self.name}: the control law gave non-finite torques {u.tolist()} for this state")
+        self._parts_now = parts
         if self.adaptation is not None:
-            # the plant applies the command clipped to its limits, which the controller knows
-            self.adaptation.start_torque(self._drive_torque(parts, np.clip(u, self.action_low, self.action_high)))
+            self.command_sent(u)
         return u
+
+    def command_sent(self, u: np.ndarray) -> None:
+        """Tell the controller the motor torques [N m] sent at this tick, when they differ from
+        what :meth:`act` returned (a residual added to them): an adapting controller balances
+        the energy with them (clipped to the limits, as the plant applies them)."""
+        if self.adaptation is not None:
+            self.adaptation.start_torque(self._drive_torque(self._parts_now,
+                                                            np.clip(u, self.action_low, self.action_high)))
 
     def _drive_torque(self, parts: tuple[np.ndarray, ...], command: np.ndarray) -> np.ndarray:
         """The torque the drive applies to the links [N m] at the measured state, under a held

@@ -45,7 +45,6 @@ from typing import Any
 
 import numpy as np
 
-from baselines.residual import MODEL_MODES
 
 __all__ = ["DELTAS", "FloquetResult", "closed_loop_floquet", "return_map_jacobian"]
 
@@ -190,9 +189,8 @@ def checked_floquet(set_state, step, section, x_star, dt, period_guess) -> Floqu
 class _ClosedLoop:
     """A policy in an lc_envs environment as a stepped system on the plant state, with the
     policy's internal state (and a residual wrapper's base controller state) restored at
-    every ``set_state``. A residual in a model mode adds its model correction w to the
-    state: it integrates the policy's output, a slow state of the closed loop that the plant
-    block alone would miss (the followed perturbation would then decay at another rate).
+    every ``set_state``. An adapting controller's estimate is part of that restored state:
+    its multipliers are those of the loop with the model it has at the crossing.
 
     One step is one control tick; the policy acts every ``hold`` ticks and its action is held
     in between, as a residual wrapper with ``action_repeat = hold`` holds it (the caller sets
@@ -206,12 +204,10 @@ class _ClosedLoop:
         self.slices = {k: s for k, s in self.plant.obs_slices.items() if k != "H_d"}
         self.n_state = max(s.stop for s in self.slices.values())
         self.obs = None
-        self.with_correction = _wrapper_attr(env, "mode") in MODEL_MODES
 
     def state(self) -> np.ndarray:
-        """The plant state, and the model correction w of a residual in a model mode."""
-        x = self.plant.plant_state()
-        return np.append(x, self.env.get_wrapper_attr("model_correction")) if self.with_correction else x
+        """The plant state."""
+        return self.plant.plant_state()
 
     def freeze(self) -> None:
         """Record what ``set_state`` restores: the policy's state and the pending actions."""
@@ -225,8 +221,6 @@ class _ClosedLoop:
             options["pending_actions"] = self._pending
         if self._base_state is not None:
             options["base_state"] = self._base_state
-            if self.with_correction:
-                options["base_state"] = {**self._base_state, "model_correction": float(x[self.n_state])}
         self.obs, _ = self.env.reset(seed=self.seed, options=options)
         self.policy.load_state_dict(self._policy_state)
         self._tick = 0

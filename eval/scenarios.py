@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from baselines.conditions import conditions_for
-from eval.designs import ADAPTIVE_DESIGNS, ANALYTIC_DESIGNS, LEARNED_DESIGNS, POLICIES, POLICY_DIR
+from eval.designs import ANALYTIC_DESIGNS, LEARNED_DESIGNS, POLICIES, POLICY_DIR
 from eval.expectations import Expectation, Value
 from lc_envs.registration import ELASTIC_ARM, FRICTION_ARM, residual_id
 
@@ -396,10 +396,6 @@ def _designs(name: str, env_id: str) -> Scenario:
             cases.append(Case(f"{design}@{condition.name}", env_id, controller,
                               {**_DESIGN_ENV, **condition.env_kwargs}, {**options, **condition.controller_kwargs},
                               group=design, design=design, condition=condition.name))
-        for design, env_kwargs in ADAPTIVE_DESIGNS[env_id]:
-            cases.append(Case(f"{design}@{condition.name}", residual_id(env_id), "zero-residual",
-                              condition.residual_env_kwargs(env_kwargs), group=design, design=design,
-                              condition=condition.name))
         for design, policy in LEARNED_DESIGNS[env_id]:
             spec = POLICIES[policy]
             cases.append(Case(f"{design}@{condition.name}", spec.env_id, f"{spec.algo}+{spec.base}",
@@ -407,8 +403,7 @@ def _designs(name: str, env_id: str) -> Scenario:
                               group=design, design=design, condition=condition.name))
     arm = env_id.split("/")[1].split("-")[0]
     conditions = ", ".join(c.name for c in conditions_for(env_id))
-    designs = ", ".join([d for d, *_ in ANALYTIC_DESIGNS[env_id]] + [d for d, _ in ADAPTIVE_DESIGNS[env_id]]
-                        + [d for d, _ in LEARNED_DESIGNS[env_id]])
+    designs = ", ".join([d for d, *_ in ANALYTIC_DESIGNS[env_id]] + [d for d, _ in LEARNED_DESIGNS[env_id]])
     return Scenario(name=name, description=(
         f"The designs compared on {arm}: {designs}, under {conditions}; 5 seeded random starts never used in "
         f"training, 10 s; the learned designs are the shipped policies/ (benchmarks/train_designs.py)"),

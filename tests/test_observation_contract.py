@@ -1,0 +1,125 @@
+"""The observation contract: a policy sees only what a robot's controller can measure.
+
+The plant computes its reward from its exact task quantities (H, x, ẋ, v of the true state)
+and reports them in ``info``; replacing every one of them with NaN, after the reward, must
+leave every policy's observations and actions bit for bit unchanged: residual environments
+of every mode (the features and the base's torque) and every adapting controller. A
+deliberately leaking feature, one that reads ``info``, must fail the same check.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import lc_envs  # noqa: F401
+from baselines import make_controller
+from baselines.residual import MODES, TaskFeatures
+from lc_envs.base_env import LimitCycleEnv
+
+#: the plant's exact task quantities in ``info``
+TASK_KEYS = ("H", "H_tilde", "x", "xdot", "v")
+
+
+class _Blind(gym.Wrapper):
+    """Every task quantity of the plant's info replaced by NaN (its reward is already computed)."""
+
+    def _blind(self, info):
+        return {k: (np.full_like(np.asarray(v, dtype=float), np.nan) if k in TASK_KEYS else v) for k, v in info.items()}
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        return obs, self._blind(info)
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        return obs, reward, terminated, truncated, self._blind(info)
+
+
+def _residual_env(rid: str, blind: bool, **kwargs) -> gym.Env:
+    """The residual id's stack with the plant's info optionally blinded just above the plant."""
+    env = gym.make(rid, action_repeat=2, **kwargs)
+    if blind:
+        # the plant is the innermost wrapper's env: blind what it reports upwards
+        inner = env
+        while not isinstance(inner.env, LimitCycleEnv):
+            inner = inner.env
+        inner.env = _Blind(inner.env)
+    return env
+
+
+def _run_residual(env: gym.Env, steps: int = 60):
+    rng = np.random.default_rng(3)
+    obs, _ = env.reset(seed=11)
+    observations, torques = [obs], []
+    for _ in range(steps):
+        action = rng.uniform(-1, 1, env.action_space.shape).astype(np.float32)
+        obs, _, terminated, truncated, info = env.step(action)
+        observations.append(obs)
+        torques.append(np.concatenate([info["base_torque"], info["residual_torque"]]))
+        if terminated or truncated:
+            break
+    return np.array(observations), np.array(torques)
+
+
+_CASES = [("lc_envs/FrictionArmResidual-v0", mode, base) for mode in MODES
+          for base in ("friction-lc", "friction-lc+adaptation")]
+_CASES += [("lc_envs/ElasticArmResidual-v0", mode, "elastic-lc+adaptation") for mode in MODES]
+_CASES += [("lc_envs/FrictionArmResidual-v0", "torque", "none"), ("lc_envs/FrictionArmResidual-v0", "nullspace", "none")]
+
+
+@pytest.mark.parametrize(("rid", "mode", "base"), _CASES)
+def test_residual_observations_and_actions_ignore_the_plants_task_info(rid, mode, base):
+    kwargs = {"mode": mode, "base": base, "base_state": base != "none", "episode_seconds": 0.5}
+    if base != "none":
+        kwargs["base_kwargs"] = {"model_mass_scale": 1.15}
+    seeing = _run_residual(_residual_env(rid, False, **kwargs))
+    blind = _run_residual(_residual_env(rid, True, **kwargs))
+    for a, b in zip(seeing, blind):
+        np.testing.assert_array_equal(a, b)
+    assert np.isfinite(seeing[0]).all()
+
+
+@pytest.mark.parametrize(("env_id", "controller"), [
+    ("lc_envs/FrictionArm-v0", "friction-lc+adaptation"), ("lc_envs/FrictionArm-v0", "rigid-lc+adaptation"),
+    ("lc_envs/ElasticArm-v0", "elastic-lc+adaptation"), ("lc_envs/ElasticArm-v0", "cascaded+adaptation")])
+def test_adapting_controllers_act_from_the_measured_state_alone(env_id, controller):
+    """An adapting controller's commands depend on the observation and its own state only: the
+    same observations give the same commands whatever the plant's info holds (the controller
+    never receives it), and the estimate moves (the check is not vacuous)."""
+    env = gym.make(env_id, initial_state="random", obs_noise=0.001, max_episode_steps=-1)
+    ctrl = make_controller(controller, env, model_mass_scale=1.15)
+    obs, _ = env.reset(seed=4)
+    ctrl.reset(obs)
+    observations, commands = [obs], []
+    for _ in range(300):
+        u = ctrl.act(obs)
+        commands.append(u)
+        obs, *_ = env.step(u)
+        observations.append(obs)
+    replay = make_controller(controller, env, model_mass_scale=1.15)
+    replay.reset(observations[0])
+    again = [replay.act(o) for o in observations[:-1]]
+    np.testing.assert_array_equal(np.array(commands), np.array(again))
+    assert np.abs(ctrl.adaptation.link_scale - 1.0).max() > 0.0
+
+
+def test_a_feature_that_reads_info_fails_the_contract():
+    """The control: TaskFeatures with H̃ taken from the plant's info is caught by the same check."""
+
+    class Leaking(TaskFeatures):
+        def step(self, action):
+            obs, reward, terminated, truncated, info = super().step(action)
+            obs = obs.copy()
+            obs[self.obs_slices["H_tilde"]] = info["H_tilde"]
+            return obs, reward, terminated, truncated, info
+
+    def run(blind: bool):
+        env = _residual_env("lc_envs/FrictionArmResidual-v0", blind, mode="torque", episode_seconds=0.5)
+        while not isinstance(env, TaskFeatures):
+            env = env.env
+        return _run_residual(Leaking(env.env), steps=20)
+
+    seeing, blind = run(False), run(True)
+    assert not np.array_equal(seeing[0], blind[0], equal_nan=True)
