@@ -11,8 +11,7 @@ import pytest
 import lc_envs  # noqa: F401
 from baselines.conditions import CONDITIONS, conditions_for, get_condition
 from baselines.learned import LearnedPolicy
-from baselines.residual import ZeroResidual
-from eval.designs import ADAPTIVE_DESIGNS, LEARNED_DESIGNS, POLICIES, POLICY_DIR
+from eval.designs import ANALYTIC_DESIGNS, LEARNED_DESIGNS, POLICIES, POLICY_DIR
 from eval.records import read_episodes
 from eval.report import finish_run
 from eval.runner import RunOptions, case_env, make_policy, run_cases
@@ -48,22 +47,26 @@ def test_design_scenarios_cover_every_design_under_every_condition(name):
     pairs = {(c.design, c.condition) for c in scenario.cases}
     designs = {c.design for c in scenario.cases}
     assert pairs == {(d, c.name) for d in designs for c in conditions_for(env_id)}
-    assert {d for d, _ in LEARNED_DESIGNS[env_id]} | {d for d, _ in ADAPTIVE_DESIGNS[env_id]} <= designs
+    assert {d for d, _ in LEARNED_DESIGNS[env_id]} | {d for d, *_ in ANALYTIC_DESIGNS[env_id]} <= designs
+    assert any(d.endswith("+adaptation") for d in designs)
     assert scenario.episodes >= 5 and scenario.first_seed >= 20_000  # training and its evaluations use other seeds
     for case in scenario.cases:
         if case.policy_dir is not None:  # the shipped policy, under the condition's base and plant
             assert "base_randomization" not in case.env_kwargs
 
 
-def test_an_adaptive_design_is_its_policys_environment_with_the_zero_residual():
+def test_an_adaptive_design_is_its_controller_with_adaptation_under_the_condition():
     case = next(c for c in get_scenario("designs-elastic").cases if c.name == "elastic-lc+adaptation@model-mass+10%")
     env = case_env(case.env_id, case.env_kwargs)
-    assert isinstance(make_policy(case, env), ZeroResidual)
-    assert env.get_wrapper_attr("mode") == "model_adaptive"
-    assert np.all(env.get_wrapper_attr("base").gains.model_mass_scale == 1.1)
+    policy = make_policy(case, env)
+    assert policy.adaptation is not None and np.all(policy.gains.model_mass_scale == 1.1)
 
 
-@pytest.mark.parametrize("policy", sorted(POLICIES))
+#: the shipped policies: those the design scenarios use
+_SHIPPED = sorted({policy for designs in LEARNED_DESIGNS.values() for _, policy in designs})
+
+
+@pytest.mark.parametrize("policy", _SHIPPED)
 def test_shipped_policies_match_their_specs(policy):
     directory = POLICY_DIR / policy
     config = json.loads((directory / "config.json").read_text())
