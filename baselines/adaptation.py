@@ -21,10 +21,14 @@ nuisance parameters π = (π_v, π_c) ≤ 0 (τ_f = π_v ∘ q̇ + π_c ∘ sgn 
     Σ_i θ_i (E_i(t_b) − E_i(t_a)) − π_vᵀ ∫ q̇∘q̇ dt − π_cᵀ ∫ |q̇| dt = ∫ q̇ᵀ τ_link dt,
 
 with τ_link the torque the drive applies to the links: the held command u on a rigid-joint
-arm (over a tick ∫ q̇ᵀu dt = uᵀ Δq, taken by the trapezoid of the measured q̇), the spring
-torque K(θ_m − q) of the measured motor and link angles on an elastic-joint arm (Paper E
-(3a); springs and motor inertias are known). ∫ |q̇| dt is Σ |Δq| (exact while q̇ keeps its
-sign over a tick).
+arm (over a tick uᵀ ∫ q̇ dt, by the trapezoid of the measured q̇: uᵀ Δq would be exact, but
+under measurement noise the command of a feedback law is correlated with the noise of q at
+the tick, a bias of order gain · σ² per tick), the spring torque K(θ_m − q) of the measured
+motor and link angles on an elastic-joint arm (Paper E (3a); springs and motor inertias are
+known), a smooth power integrated by Simpson's rule over the window's samples (the
+trapezoid's error, ∝ Δt² times the spring power's curvature, is the balance's largest term
+on a nominal model: 4e-5 J per 0.1 s window against 2e-9 J with Simpson, at 1 kHz).
+∫ |q̇| dt is Σ |Δq| (exact while q̇ keeps its sign over a tick).
 
 **Estimate.** Each window adds one row r θ = b to a regularized least-squares problem
 (the posterior mean under a Gaussian prior):
@@ -82,10 +86,12 @@ class EnergyBalanceEstimator:
     Args:
         prior: the controller's prior model (not changed; its link parameters are copied).
         dt: control period [s].
-        window: ticks per window of the balance (≥ 1).
+        window: ticks per window of the balance (≥ 2, even on an elastic-joint arm).
         prior_std: prior standard deviation of each link scale (> 0).
         noise_std: standard deviation of one window's balance [J] (> 0).
-        friction: estimate joint friction too (rigid-joint arms).
+        friction: a rigid-joint arm, whose joint friction is estimated too and whose drive
+            torque is the held command; else an elastic-joint arm, whose drive torque is the
+            spring torque measured at every sample.
     """
 
     #: the arrays of the estimator's state
@@ -101,6 +107,11 @@ class EnergyBalanceEstimator:
         self.dt = float(dt)
         self.window = int(window)
         self.friction = bool(friction)
+        #: a drive torque measured at every sample (the springs), smooth in time: Simpson's rule
+        self.smooth = not self.friction
+        if self.smooth and self.window % 2:
+            raise ValueError(f"window must be an even number of ticks for Simpson's rule, got {window}")
+        self._third = self.dt / 3.0
         size = 3 * self.n if friction else self.n
         covariance = np.diag(np.concatenate([np.full(self.n, (LINK_SPREAD * prior_std) ** 2),
                                              np.full(size - self.n, _FRICTION_PRIOR ** 2)]))
@@ -131,9 +142,10 @@ class EnergyBalanceEstimator:
         self._open(q, qdot)
         self.tau = np.full(self.n, np.nan)  # no command yet
 
-    def _open(self, q: np.ndarray, qdot: np.ndarray) -> None:
+    def _open(self, q: np.ndarray, qdot: np.ndarray, tau: np.ndarray | None = None) -> None:
         self.energy0 = self.link_energies(q, qdot)
-        self.work, self.ticks = np.zeros(1), np.zeros(1)
+        start = self._third * qdot.dot(tau) if self.smooth and tau is not None else 0.0
+        self.work, self.ticks = np.full(1, start), np.zeros(1)
         self.viscous, self.coulomb = np.zeros(self.n), np.zeros(self.n)
         self.q, self.qdot = q.copy(), qdot.copy()
 
@@ -146,10 +158,13 @@ class EnergyBalanceEstimator:
         """Add the tick that ends at (q, q̇) with the link torque ``tau`` [N m] at its end; at
         the end of a window, the new bounded link scales θ̂ (else None)."""
         if np.isnan(self.tau[0]):  # the first tick of an episode has no command before it
-            self._open(q, qdot)
+            self._open(q, qdot, tau)
             return None
+        if self.smooth:  # composite Simpson over the samples of the window: weights 1 4 2 4 ... 4 1
+            self.work += (4.0 if self.ticks[0] % 2 == 0 else 2.0) * self._third * qdot.dot(tau)
+        else:  # the held command over the tick, the trapezoid of the measured q̇
+            self.work += 0.5 * self.dt * (self.qdot.dot(self.tau) + qdot.dot(tau))
         half = 0.5 * self.dt
-        self.work += half * (self.qdot.dot(self.tau) + qdot.dot(tau))
         if self.friction:
             self.viscous += half * (self.qdot * self.qdot + qdot * qdot)
             self.coulomb += np.abs(q - self.q)
@@ -157,6 +172,8 @@ class EnergyBalanceEstimator:
         self.q, self.qdot = q.copy(), qdot.copy()
         if self.ticks[0] < self.window:
             return None
+        if self.smooth:
+            self.work -= self._third * qdot.dot(tau)  # the last sample's weight is 1, not 2
         energy = self.link_energies(q, qdot)
         row = energy - self.energy0
         if self.friction:
@@ -173,7 +190,7 @@ class EnergyBalanceEstimator:
         estimate[:self.n] = np.clip(estimate[:self.n], *SCALE_BOUNDS)
         estimate[self.n:] = np.minimum(estimate[self.n:], 0.0)
         self.estimate = estimate
-        self._open(q, qdot)
+        self._open(q, qdot, tau)
         return self.link_scale
 
     def state_dict(self) -> dict[str, np.ndarray]:

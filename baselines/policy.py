@@ -98,7 +98,7 @@ class AnalyticController(ABC):
         #: the model's online correction (None unless ``adaptation``)
         self.adaptation: EnergyBalanceEstimator | None = None
         if adaptive:
-            window = max(1, round(self.gains.adaptation_window / self.dt))
+            window = max(2, 2 * round(0.5 * self.gains.adaptation_window / self.dt))  # even: Simpson's rule
             self.adaptation = EnergyBalanceEstimator(self.model, self.dt, window, self.gains.adaptation_prior,
                                                      self.gains.adaptation_noise, friction="theta" not in self.plant_parts)
             self._prior_inertias = [self.model.model.inertias[j].copy() for j in range(1, self.model.model.njoints)]

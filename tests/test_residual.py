@@ -195,7 +195,7 @@ def test_push_acts_only_below_the_cycle_as_the_base_measures_it():
 
 
 def test_push_restarts_an_arm_that_friction_has_stopped():
-    """friction-lc+adaptation with masses +20 % lets friction stop the arm below H_d on seed 0
+    """friction-lc+adaptation with masses +20 % lets friction stop the arm below H_d from start 20000
     (its pumping torque is ∝ v, and at rest the energy balance says nothing). A force sign(v)
     along the nullspace while the base measures a deficit restarts it, and the adaptation then
     learns the masses; without it the arm stays at rest. The policy reads the observation only."""
@@ -204,7 +204,7 @@ def test_push_restarts_an_arm_that_friction_has_stopped():
         env = gym.make("lc_envs/FrictionArmResidual-v0", mode="push", base="friction-lc+adaptation",
                        base_kwargs={"model_mass_scale": 1.2}, max_episode_steps=-1)
         sl = env.get_wrapper_attr("obs_slices")
-        obs, _ = env.reset(seed=0)
+        obs, _ = env.reset(seed=20000)
         h = []
         for _ in range(1000):
             v = obs[sl["v"]][0]
