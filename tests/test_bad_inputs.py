@@ -199,9 +199,10 @@ def test_a_controller_meets_the_environment_it_was_built_for():
     ({"base": "none", "base_kwargs": {"K_H": 1.0}}, ValueError, "base_kwargs"),
     ({"base_kwargs": {"K_q": 1.0}}, TypeError, "K_q"),
     ({"bogus": 1}, TypeError, "unknown keyword"),
-    ({"mode": "model", "model_rate": 0.0}, ValueError, "model_rate"),
-    ({"mode": "model", "model_scale": 1.0}, ValueError, "model_scale"),
-    ({"mode": "model_adaptive", "model_gain": -5.0}, ValueError, "model_gain"),
+    ({"mode": "model"}, ValueError, "mode must be one of"),
+    ({"base": "none", "mode": "push"}, ValueError, "acts through a base controller"),
+    ({"base": "friction-lc+adaptation", "base_kwargs": {"adaptation_prior": -0.1}}, ValueError, "adaptation_prior"),
+    ({"base": "friction-lc+adaptation", "base_kwargs": {"adaptation": False}}, ValueError, "contradicts"),
 ])
 def test_residual_env(kwargs, error, match):
     with pytest.raises(error, match=match):

@@ -116,19 +116,12 @@ def test_the_check_rejects_a_map_whose_derivative_depends_on_the_perturbation():
 
 
 @pytest.mark.slow
-def test_a_residual_design_gets_a_checked_multiplier():
-    """The shipped elastic-lc residual with the controller's masses 10 % low: its model
-    correction w is a state of the closed loop, part of the return map, and the loop is
-    stepped tick by tick with the agent's action held, so the two Jacobians and the decay of a
+def test_an_adapting_design_gets_a_checked_multiplier():
+    """elastic-lc+adaptation with the controller's masses 10 % low: the estimator's state is part
+    of the controller state the return maps restore, so the two Jacobians and the decay of a
     followed perturbation agree, on an attracting cycle."""
-    from baselines.conditions import get_condition
-    from baselines.learned import LearnedPolicy
-    from eval.designs import POLICY_DIR
-
-    policy = LearnedPolicy(POLICY_DIR / "elastic-lc-residual")
-    kwargs = {**get_condition("model-mass-10%").residual_env_kwargs(policy.env_kwargs), "episode_seconds": 30.0}
-    env = gym.make(policy.env_id, max_episode_steps=-1, **kwargs)
-    result = closed_loop_floquet(env, policy, settle_seconds=20.0)
+    env = gym.make("lc_envs/ElasticArm-v0", max_episode_steps=-1, episode_seconds=30.0)
+    ctrl = make_controller("elastic-lc+adaptation", env, model_mass_scale=0.9)
+    result = closed_loop_floquet(env, ctrl, settle_seconds=15.0)
     assert result is not None and result.check["passed"], result and result.check
     assert 0.0 < result.check["max_by_delta"][0] < 1.0
-    assert env.get_wrapper_attr("action_repeat") == 10  # restored
