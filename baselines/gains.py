@@ -158,7 +158,8 @@ class Gains:
             (one or per link, > 0); 1 is the plant's nominal model.
         adaptation: correct the model online from the measured energy balance
             (:mod:`baselines.adaptation`; the design ``<controller>+adaptation``).
-        adaptation_window: length of one window of the energy balance [s].
+        adaptation_window: spacing of the energy balance's windows [s].
+        adaptation_blend: length of the block over which one window hands over to the next [s].
         adaptation_prior: prior standard deviation of each link's scale (relative).
         adaptation_noise: standard deviation of one window's energy balance [J].
     """
@@ -168,9 +169,10 @@ class Gains:
 
     model_mass_scale: Any = _gain(_Array("diagonal", "n"), 1.0, "–")
     adaptation: bool = flag(False, doc="adapt the model's link scales from the measured energy balance")
-    adaptation_window: float = scalar(0.1, unit="s", strict=True, doc="window of the energy balance")
+    adaptation_window: float = scalar(0.1, unit="s", strict=True, doc="spacing of the energy balance's windows")
+    adaptation_blend: float = scalar(0.02, unit="s", strict=True, doc="boundary block between two windows")
     adaptation_prior: float = scalar(0.3, strict=True, doc="prior standard deviation of a link scale")
-    adaptation_noise: float = scalar(1e-3, unit="J", strict=True, doc="standard deviation of a window's balance")
+    adaptation_noise: float = scalar(1e-5, unit="J", strict=True, doc="standard deviation of a window's balance")
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):

@@ -98,8 +98,9 @@ class AnalyticController(ABC):
         #: the model's online correction (None unless ``adaptation``)
         self.adaptation: EnergyBalanceEstimator | None = None
         if adaptive:
-            window = max(2, 2 * round(0.5 * self.gains.adaptation_window / self.dt))  # even: Simpson's rule
-            self.adaptation = EnergyBalanceEstimator(self.model, self.dt, window, self.gains.adaptation_prior,
+            blend = max(2, 2 * round(0.5 * self.gains.adaptation_blend / self.dt))  # even: Simpson's rule
+            window = max(blend + 2, 2 * round(0.5 * self.gains.adaptation_window / self.dt))
+            self.adaptation = EnergyBalanceEstimator(self.model, self.dt, window, blend, self.gains.adaptation_prior,
                                                      self.gains.adaptation_noise, friction="theta" not in self.plant_parts)
             self._prior_inertias = [self.model.model.inertias[j].copy() for j in range(1, self.model.model.njoints)]
 

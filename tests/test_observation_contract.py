@@ -102,7 +102,7 @@ def test_adapting_controllers_act_from_the_measured_state_alone(env_id, controll
     replay.reset(observations[0])
     again = [replay.act(o) for o in observations[:-1]]
     np.testing.assert_array_equal(np.array(commands), np.array(again))
-    assert np.abs(ctrl.adaptation.link_scale - 1.0).max() > 0.0
+    assert np.abs(ctrl.adaptation.estimate[:ctrl.adaptation.n] - 1.0).max() > 0.0
 
 
 def test_a_feature_that_reads_info_fails_the_contract():
