@@ -165,7 +165,7 @@ class AnalyticController(ABC):
         """Rescale the links of the controller's model in place, relative to its prior model
         (``model_mass_scale``), and refresh what depends on the model."""
         model = self.model.model
-        for jid, (inertia, s) in enumerate(zip(self._prior_inertias, scale), start=1):
+        for jid, (inertia, s) in enumerate(zip(self._prior_inertias, scale, strict=True), start=1):
             model.inertias[jid] = pin.Inertia(inertia.mass * s, inertia.lever, inertia.inertia * s)
         self._model_changed()
 

@@ -21,6 +21,7 @@ import mujoco
 import numpy as np
 
 from baselines import controller_names, make_controller
+from baselines.registry import ADAPTATION_SUFFIX
 from lc_envs import PLANT_IDS
 from lc_envs.registration import make_env
 
@@ -79,14 +80,15 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--profile", help="controller name to profile")
     args = parser.parse_args(argv)
     if args.profile:
-        env_id = next(e for e in PLANT_IDS if args.profile in controller_names(e))
+        base = args.profile.removesuffix(ADAPTATION_SUFFIX)
+        env_id = next(e for e in PLANT_IDS if base in controller_names(e))
         profile(env_id, args.profile, args.steps)
         return
     print("| env | controller | raw physics [µs] | env.step [µs] | act [µs] | closed loop [µs] | "
           "env.step / raw | act / raw | closed loop / raw |")
     print("|---|---|---|---|---|---|---|---|---|")
     for env_id in PLANT_IDS:
-        for name in controller_names(env_id):
+        for name in [n + suffix for n in controller_names(env_id) for suffix in ("", ADAPTATION_SUFFIX)]:
             raw, act, step = bench(env_id, name, args.steps)
             print(f"| {env_id} | {name} | {raw:.1f} | {step:.1f} | {act:.1f} | {act + step:.1f} | "
                   f"{step / raw:.2f} | {act / raw:.2f} | {(act + step) / raw:.2f} |")

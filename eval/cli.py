@@ -28,6 +28,7 @@ import gymnasium as gym
 
 from baselines import CONTROLLERS, controller_names
 from baselines.conditions import CONDITIONS, get_condition
+from baselines.registry import ADAPTATION_SUFFIX
 from eval.scenarios import SCENARIOS, Case, Scenario, get_scenario
 from lc_envs.registration import PLANT_IDS, plant_id
 
@@ -108,6 +109,8 @@ def _list() -> str:
     for name in sorted(CONTROLLERS):
         envs = [eid for eid in PLANT_IDS if name in controller_names(eid)]
         lines.append(f"  {name:<24} {CONTROLLERS[name].__doc__.strip().splitlines()[0]}  [{', '.join(envs)}]")
+    lines.append(f"  {'<name>' + ADAPTATION_SUFFIX:<24} the controller with its model adapted online from the measured energy "
+                 "balance (baselines.adaptation)")
     return "\n".join(lines)
 
 

@@ -8,6 +8,10 @@ each was trained; the command ``python benchmarks/train_designs.py`` retrains th
 their seeds). Every design sees only what a robot's controller measures (the observation
 contract of :mod:`baselines.residual`); docs/designs.md has the evidence for the forms below.
 
+- elastic-lc+adaptation + residual, mode ``link`` (±1 N m on the desired link torque, which
+  the base's torque loop realizes): what the adapting base leaves, under measurement noise
+  and delay, is small and not a model error; whether a learned torque can remove any of it
+  is what this residual measures.
 - friction-lc+adaptation + residual, mode ``push``: the base corrects its own model; what no
   model correction can do is restart an arm that friction has stopped below H_d (its
   pumping torque is ∝ v, and at rest the energy balance says nothing). The residual's force
@@ -74,6 +78,7 @@ _TD3 = {"learning_rate": 3e-4, "buffer_size": 100_000, "learning_starts": 2_000,
         "eval_episodes": 3}
 _TIMESTEPS = 60_000
 #: rewards that weigh the errors a residual should remove: the base's typical error ~ 1 per tick
+_ELASTIC_REWARD = {"energy_weight": 16.0, "constraint_weight": 2500.0}
 _FRICTION_REWARD = {"energy_weight": 400.0, "effort_weight": 1e-5}
 #: a Cauchy loss of the energy error (σ = 5 mJ): near the cycle as the quadratic with weight
 #: 4e4, beyond σ logarithmic, so that the random start's transient does not swamp the reward
@@ -85,7 +90,13 @@ _FRICTION_PRECISION_REWARD = {"energy_weight": 4e4, "energy_reward_scale": 0.005
 _FRICTION_RESIDUAL = {"mode": "push", "scale": 2.0, "base_state": True,
                       "base_randomization": {"model_mass_scale": [0.95, 1.25]}, **_FRICTION_PRECISION_REWARD}
 
+#: elastic-lc correcting its own model, with a torque of ±1 N m added to its desired link torque
+_ELASTIC_RESIDUAL = {"mode": "link", "scale": 1.0, "base_state": True,
+                     "base_randomization": {"model_mass_scale": [0.85, 1.15]}, **_ELASTIC_REWARD}
+
 POLICIES: dict[str, PolicySpec] = {
+    "elastic-lc-residual": PolicySpec(residual_id(ELASTIC_ARM), {"base": "elastic-lc+adaptation", **_ELASTIC_RESIDUAL},
+                                      _TIMESTEPS, algo="td3", hyperparams=_TD3),
     "friction-lc-residual": PolicySpec(residual_id(FRICTION_ARM), {"base": "friction-lc+adaptation",
                                                                    **_FRICTION_RESIDUAL},
                                        _TIMESTEPS, algo="td3", hyperparams=_TD3),
@@ -105,7 +116,7 @@ ANALYTIC_DESIGNS: dict[str, tuple[tuple[str, str, dict[str, Any]], ...]] = {
 }
 #: per arm, the learned designs: (design, shipped policy)
 LEARNED_DESIGNS: dict[str, tuple[tuple[str, str], ...]] = {
-    ELASTIC_ARM: (),
+    ELASTIC_ARM: (("elastic-lc+adaptation+residual", "elastic-lc-residual"),),
     FRICTION_ARM: (("friction-lc+adaptation+residual", "friction-lc-residual"),
                    ("rigid-lc+residual", "rigid-lc-residual")),
 }

@@ -45,7 +45,6 @@ from typing import Any
 
 import numpy as np
 
-
 __all__ = ["DELTAS", "FloquetResult", "closed_loop_floquet", "return_map_jacobian"]
 
 #: perturbation sizes of the two Jacobians (state units: rad, rad/s)
@@ -259,9 +258,7 @@ def closed_loop_floquet(env, policy, settle_seconds: float, seed: int = 0,
     ``max_episode_steps=-1``). None when the closed loop does not sustain an oscillation. A
     residual wrapper's ``action_repeat`` is set to 1 while the estimate runs, the policy's
     action held for as many ticks instead (the same motion, section crossings resolved to the
-    control tick: between agent steps 10 ms apart the interpolation of the crossings
-    disagreed with the followed decay, 0.428 against 0.374 per period for elastic-lc with
-    its adaptation law, against 0.364 and 0.371 at the control tick).
+    control tick rather than interpolated between agent steps 10 ms apart: docs/harness.md).
     """
     plant = env.unwrapped
     check = getattr(policy, "check_env", None)

@@ -76,7 +76,7 @@ def test_residual_observations_and_actions_ignore_the_plants_task_info(rid, mode
         kwargs["base_kwargs"] = {"model_mass_scale": 1.15}
     seeing = _run_residual(_residual_env(rid, False, **kwargs))
     blind = _run_residual(_residual_env(rid, True, **kwargs))
-    for a, b in zip(seeing, blind):
+    for a, b in zip(seeing, blind, strict=True):
         np.testing.assert_array_equal(a, b)
     assert np.isfinite(seeing[0]).all()
 
