@@ -8,10 +8,10 @@ each was trained; the command ``python benchmarks/train_designs.py`` retrains th
 their seeds). Every design sees only what a robot's controller measures (the observation
 contract of :mod:`baselines.residual`); docs/designs.md has the evidence for the forms below.
 
-- elastic-lc+adaptation + residual, mode ``link`` (±1 N m on the desired link torque, which
-  the base's torque loop realizes): what the adapting base leaves, under measurement noise
-  and delay, is small and not a model error; whether a learned torque can remove any of it
-  is what this residual measures.
+- ElasticArm: no residual is shipped. elastic-lc+adaptation leaves errors at the level of the
+  exact model (5e-5 J on the nominal plant and under every mass error evaluated); a residual
+  torque on its desired link torque (:data:`ELASTIC_RESIDUAL_TRIED`, trained as the others)
+  was 70-7000x worse than that at every periodic evaluation.
 - friction-lc+adaptation + residual, mode ``push``: the base corrects its own model; what no
   model correction can do is restart an arm that friction has stopped below H_d (its
   pumping torque is ∝ v, and at rest the energy balance says nothing). The residual's force
@@ -39,7 +39,7 @@ from typing import Any
 
 from lc_envs.registration import ELASTIC_ARM, FRICTION_ARM, residual_id
 
-__all__ = ["ANALYTIC_DESIGNS", "LEARNED_DESIGNS", "POLICIES", "POLICY_DIR", "PolicySpec"]
+__all__ = ["ANALYTIC_DESIGNS", "ELASTIC_RESIDUAL_TRIED", "LEARNED_DESIGNS", "POLICIES", "POLICY_DIR", "PolicySpec"]
 
 #: the shipped policies (a source checkout's ``policies/`` folder)
 POLICY_DIR = Path(__file__).resolve().parents[1] / "policies"
@@ -90,13 +90,12 @@ _FRICTION_PRECISION_REWARD = {"energy_weight": 4e4, "energy_reward_scale": 0.005
 _FRICTION_RESIDUAL = {"mode": "push", "scale": 2.0, "base_state": True,
                       "base_randomization": {"model_mass_scale": [0.95, 1.25]}, **_FRICTION_PRECISION_REWARD}
 
-#: elastic-lc correcting its own model, with a torque of ±1 N m added to its desired link torque
-_ELASTIC_RESIDUAL = {"mode": "link", "scale": 1.0, "base_state": True,
-                     "base_randomization": {"model_mass_scale": [0.85, 1.15]}, **_ELASTIC_REWARD}
+#: tried and not shipped (docs/designs.md): elastic-lc+adaptation with a torque of ±1 N m added
+#: to its desired link torque; every periodic evaluation was far worse than the base alone
+ELASTIC_RESIDUAL_TRIED = {"base": "elastic-lc+adaptation", "mode": "link", "scale": 1.0, "base_state": True,
+                          "base_randomization": {"model_mass_scale": [0.85, 1.15]}, **_ELASTIC_REWARD}
 
 POLICIES: dict[str, PolicySpec] = {
-    "elastic-lc-residual": PolicySpec(residual_id(ELASTIC_ARM), {"base": "elastic-lc+adaptation", **_ELASTIC_RESIDUAL},
-                                      _TIMESTEPS, algo="td3", hyperparams=_TD3),
     "friction-lc-residual": PolicySpec(residual_id(FRICTION_ARM), {"base": "friction-lc+adaptation",
                                                                    **_FRICTION_RESIDUAL},
                                        _TIMESTEPS, algo="td3", hyperparams=_TD3),
@@ -116,7 +115,7 @@ ANALYTIC_DESIGNS: dict[str, tuple[tuple[str, str, dict[str, Any]], ...]] = {
 }
 #: per arm, the learned designs: (design, shipped policy)
 LEARNED_DESIGNS: dict[str, tuple[tuple[str, str], ...]] = {
-    ELASTIC_ARM: (("elastic-lc+adaptation+residual", "elastic-lc-residual"),),
+    ELASTIC_ARM: (),
     FRICTION_ARM: (("friction-lc+adaptation+residual", "friction-lc-residual"),
                    ("rigid-lc+residual", "rigid-lc-residual")),
 }
