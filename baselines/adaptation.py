@@ -77,7 +77,7 @@ SCALE_BOUNDS = (0.5, 2.0)
 #: prior standard deviation of a link's own scale, relative to that of the common scale
 LINK_SPREAD = 1.0
 #: posterior standard deviation below which a combination of link scales counts as determined
-IDENTIFIED_STD = 0.03
+IDENTIFIED_STD = 0.002
 #: prior standard deviation of the friction parameters [N m s/rad, N m]
 _FRICTION_PRIOR = 1.0
 

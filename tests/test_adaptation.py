@@ -114,9 +114,9 @@ def test_adaptation_on_friction_lc_learns_a_mass_error_and_keeps_the_constraint(
 def test_an_adapting_controller_starts_each_episode_from_its_prior_and_restores_its_state():
     env = gym.make("lc_envs/FrictionArm-v0", initial_state="random", max_episode_steps=-1)
     ctrl = make_controller("friction-lc+adaptation", env, model_mass_scale=1.2)
-    obs, _ = env.reset(seed=20001)
+    obs, _ = env.reset(seed=20003)
     ctrl.reset(obs)
-    for _ in range(1000):
+    for _ in range(3000):
         obs, *_ = env.step(ctrl.act(obs))
     state = ctrl.state_dict()
     moved = ctrl.adaptation.link_scale

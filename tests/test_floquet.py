@@ -116,12 +116,14 @@ def test_the_check_rejects_a_map_whose_derivative_depends_on_the_perturbation():
 
 
 @pytest.mark.slow
-def test_an_adapting_design_gets_a_checked_multiplier():
-    """elastic-lc+adaptation with the controller's masses 10 % low: the estimator's state is part
-    of the controller state the return maps restore, so the two Jacobians and the decay of a
-    followed perturbation agree, on an attracting cycle."""
+def test_an_adapting_design_gets_a_checked_multiplier_slower_than_its_base():
+    """elastic-lc+adaptation on the nominal plant: the estimator's state is part of the
+    controller state the return maps restore, so the two Jacobians and the decay of a followed
+    perturbation agree, on an attracting cycle. A perturbed state perturbs the windows' balance
+    and with it the model, which relaxes as the windows accumulate: a slower mode than the
+    base's own multiplier."""
     env = gym.make("lc_envs/ElasticArm-v0", max_episode_steps=-1, episode_seconds=30.0)
-    ctrl = make_controller("elastic-lc+adaptation", env, model_mass_scale=0.9)
-    result = closed_loop_floquet(env, ctrl, settle_seconds=15.0)
+    base = closed_loop_floquet(env, make_controller("elastic-lc", env), settle_seconds=6.0)
+    result = closed_loop_floquet(env, make_controller("elastic-lc+adaptation", env), settle_seconds=6.0)
     assert result is not None and result.check["passed"], result and result.check
-    assert 0.0 < result.check["max_by_delta"][0] < 1.0
+    assert base.check["max_by_delta"][0] < result.check["max_by_delta"][0] < 1.0
