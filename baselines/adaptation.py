@@ -54,7 +54,13 @@ motion: the rows span only the combinations of link energies that vary along it 
 FrictionArm the free joint and the joints coupled to it; a link that does not move relative
 to gravity along the orbit is not seen), and under noise some of those only poorly. The
 model takes θ̂ only along the eigen-directions of θ's posterior covariance whose standard
-deviation is below :data:`IDENTIFIED_STD`; along the others it keeps the prior. The
+deviation is below ``adaptation_threshold``; along the others it keeps the prior. What
+error matters differs by arm: on ElasticArm the regulated energy holds the gravitational
+potential, and a link scale off by 1 % moves the energy by about 0.02 J and the constraint
+by 2 mm, above what measurement noise costs (threshold 0.002: under ``obs-noise`` nothing
+qualifies within an episode); on FrictionArm Paper F's potential holds no mass, a 1 % error
+is about 1e-3 J, and the threshold 0.03 lets the model move within the first seconds, before
+friction can stop an arm that the wrong model drives (docs/designs.md has both runs). The
 applied scales are bounded to :data:`SCALE_BOUNDS`, π̂ ≤ 0. At rest the balance says nothing
 (no motion, no work), and the estimate stays where it is.
 
@@ -70,14 +76,12 @@ import pinocchio as pin
 
 from lc_envs.dynamics import RigidBodyModel
 
-__all__ = ["IDENTIFIED_STD", "LINK_SPREAD", "SCALE_BOUNDS", "EnergyBalanceEstimator"]
+__all__ = ["LINK_SPREAD", "SCALE_BOUNDS", "EnergyBalanceEstimator"]
 
 #: bounds of the link scales θ̂ relative to the prior model
 SCALE_BOUNDS = (0.5, 2.0)
 #: prior standard deviation of a link's own scale, relative to that of the common scale
 LINK_SPREAD = 1.0
-#: posterior standard deviation below which a combination of link scales counts as determined
-IDENTIFIED_STD = 0.002
 #: prior standard deviation of the friction parameters [N m s/rad, N m]
 _FRICTION_PRIOR = 1.0
 
@@ -96,6 +100,8 @@ class EnergyBalanceEstimator:
             and the next one's rises.
         prior_std: prior standard deviation of the common scale of the links (> 0).
         noise_std: floor of the standard deviation of one window's balance [J] (> 0).
+        threshold: posterior standard deviation below which a combination of link scales
+            moves the model (> 0).
         friction: a rigid-joint arm, whose joint friction is estimated too and whose drive
             torque is the held command; else an elastic-joint arm, whose drive torque is the
             spring torque measured at every sample.
@@ -106,7 +112,7 @@ class EnergyBalanceEstimator:
                   "coulomb", "energy_start", "block_energy", "q", "qdot", "tau")
 
     def __init__(self, prior: RigidBodyModel, dt: float, window: int, blend: int, prior_std: float,
-                 noise_std: float, friction: bool):
+                 noise_std: float, threshold: float, friction: bool):
         if window % 2 or blend % 2 or blend < 2 or window <= blend:
             raise ValueError(f"window and blend must be even numbers of ticks with window > blend >= 2, "
                              f"got {window} and {blend}")
@@ -126,6 +132,7 @@ class EnergyBalanceEstimator:
         self._prior_precision = np.linalg.inv(covariance)
         self._prior_mean = np.concatenate([np.ones(self.n), np.zeros(size - self.n)])
         self._noise_floor = float(noise_std) ** 2
+        self._threshold = float(threshold)
         self.reset(np.zeros(self.n), np.zeros(self.n))
 
     @property
@@ -240,10 +247,10 @@ class EnergyBalanceEstimator:
         estimate[self.n:] = np.minimum(estimate[self.n:], 0.0)
         self.estimate = estimate
         # only the combinations of link scales the windows have determined move the model: the
-        # eigen-directions of θ's posterior covariance whose standard deviation is below
-        # IDENTIFIED_STD; the others stay at the prior
+        # eigen-directions of θ's posterior covariance whose standard deviation is below the
+        # threshold; the others stay at the prior
         values, vectors = np.linalg.eigh(covariance[:self.n, :self.n])
-        known = vectors[:, values < IDENTIFIED_STD ** 2]
+        known = vectors[:, values < self._threshold ** 2]
         self.applied = np.clip(1.0 + known.dot(known.T.dot(estimate[:self.n] - 1.0)), *SCALE_BOUNDS)
         return self.link_scale
 

@@ -161,7 +161,9 @@ class Gains:
         adaptation_window: spacing of the energy balance's windows [s].
         adaptation_blend: length of the block over which one window hands over to the next [s].
         adaptation_prior: prior standard deviation of each link's scale (relative).
-        adaptation_noise: standard deviation of one window's energy balance [J].
+        adaptation_noise: floor of the standard deviation of one window's energy balance [J].
+        adaptation_threshold: posterior standard deviation below which a combination of link
+            scales moves the model (FrictionArm's defaults: 0.03, baselines.adaptation).
     """
 
     #: registry name of the controller these gains are for (for error messages)
@@ -172,7 +174,9 @@ class Gains:
     adaptation_window: float = scalar(0.1, unit="s", strict=True, doc="spacing of the energy balance's windows")
     adaptation_blend: float = scalar(0.02, unit="s", strict=True, doc="boundary block between two windows")
     adaptation_prior: float = scalar(0.3, strict=True, doc="prior standard deviation of a link scale")
-    adaptation_noise: float = scalar(1e-5, unit="J", strict=True, doc="standard deviation of a window's balance")
+    adaptation_noise: float = scalar(1e-5, unit="J", strict=True, doc="floor of a window's balance noise")
+    adaptation_threshold: float = scalar(0.002, strict=True,
+                                         doc="posterior std below which a link-scale combination moves the model")
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
@@ -281,6 +285,9 @@ class CascadedGains(Gains):
 
 _FRICTION_D_S = (60.0, 50.0, 66.0, 51.0, 51.0)
 _FRICTION_K_S = (2.5, 2.0, 1.5, 1.0, 1.0)
+#: on FrictionArm a link-scale error costs less energy than on ElasticArm (Paper F's potential
+#: holds no mass), and the model must move before friction stops the arm (baselines.adaptation)
+_FRICTION_THRESHOLD = 0.03
 
 DEFAULT_GAINS: dict[tuple[str, str], Gains] = {
     (ELASTIC_ARM, "elastic-lc"): ElasticGains(
@@ -288,7 +295,9 @@ DEFAULT_GAINS: dict[tuple[str, str], Gains] = {
     (ELASTIC_ARM, "cascaded"): CascadedGains(
         K_x=[400.0, 400.0], D_x=[36.0, 36.0], K_H=5.0, K_tau=1e4, D_tau=160.0, feedforward="none"),
     (FRICTION_ARM, "friction-lc"): FrictionGains(
-        K_H=5.0, kappa=30.0, Q_s=0.07, D_s=_FRICTION_D_S, K_s=_FRICTION_K_S, P=[10.0] * 6 + [1.0] * 6),
+        K_H=5.0, kappa=30.0, Q_s=0.07, D_s=_FRICTION_D_S, K_s=_FRICTION_K_S, P=[10.0] * 6 + [1.0] * 6,
+        adaptation_threshold=_FRICTION_THRESHOLD),
     (FRICTION_ARM, "rigid-lc"): RigidGains(
-        K_H=5.0, K_x=np.multiply(_FRICTION_K_S, _FRICTION_D_S), D_x=_FRICTION_K_S),
+        K_H=5.0, K_x=np.multiply(_FRICTION_K_S, _FRICTION_D_S), D_x=_FRICTION_K_S,
+        adaptation_threshold=_FRICTION_THRESHOLD),
 }

@@ -100,8 +100,10 @@ class AnalyticController(ABC):
         if adaptive:
             blend = max(2, 2 * round(0.5 * self.gains.adaptation_blend / self.dt))  # even: Simpson's rule
             window = max(blend + 2, 2 * round(0.5 * self.gains.adaptation_window / self.dt))
-            self.adaptation = EnergyBalanceEstimator(self.model, self.dt, window, blend, self.gains.adaptation_prior,
-                                                     self.gains.adaptation_noise, friction="theta" not in self.plant_parts)
+            g = self.gains
+            self.adaptation = EnergyBalanceEstimator(self.model, self.dt, window, blend, g.adaptation_prior,
+                                                     g.adaptation_noise, g.adaptation_threshold,
+                                                     friction="theta" not in self.plant_parts)
             self._prior_inertias = [self.model.model.inertias[j].copy() for j in range(1, self.model.model.njoints)]
 
     # --- one episode, one observation -----------------------------------------------------

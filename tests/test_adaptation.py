@@ -31,7 +31,7 @@ def _run(env_id: str, controller: str, seed: int, seconds: float, **kwargs):
 def test_link_energies_add_up_to_the_models_energy(env_id):
     env = gym.make(env_id)
     model = env.unwrapped.dynamics
-    est = EnergyBalanceEstimator(model, 1e-3, 10, 2, 0.3, 1e-3, friction=False)
+    est = EnergyBalanceEstimator(model, 1e-3, 10, 2, 0.3, 1e-3, 0.002, friction=False)
     rng = np.random.default_rng(0)
     for _ in range(5):
         q, qdot = rng.uniform(-1, 1, model.nq), rng.uniform(-1, 1, model.nq)
@@ -50,7 +50,7 @@ def test_the_energy_balance_closes_on_the_plants_parameters(env_id, controller):
     plant, sl = env.unwrapped, env.unwrapped.obs_slices
     elastic = "theta" in sl
     ctrl = make_controller(controller, env)
-    est = EnergyBalanceEstimator(ctrl.model, plant.dt, 100, 2, 0.3, 1e-3, friction=not elastic)
+    est = EnergyBalanceEstimator(ctrl.model, plant.dt, 100, 2, 0.3, 1e-3, 0.002, friction=not elastic)
     obs, _ = env.reset(seed=20001)
     ctrl.reset(obs)
     f_v, f_c = (0.0, 0.0) if elastic else (plant.viscous_friction, plant.coulomb_friction)

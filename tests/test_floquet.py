@@ -116,14 +116,15 @@ def test_the_check_rejects_a_map_whose_derivative_depends_on_the_perturbation():
 
 
 @pytest.mark.slow
-def test_an_adapting_design_gets_a_checked_multiplier_slower_than_its_base():
-    """elastic-lc+adaptation on the nominal plant: the estimator's state is part of the
-    controller state the return maps restore, so the two Jacobians and the decay of a followed
-    perturbation agree, on an attracting cycle. A perturbed state perturbs the windows' balance
-    and with it the model, which relaxes as the windows accumulate: a slower mode than the
-    base's own multiplier."""
+def test_an_adapting_design_gets_no_multiplier_but_the_reason():
+    """elastic-lc+adaptation on the nominal plant: the model moves only along combinations of
+    link scales whose posterior deviation is below a threshold, a switch that a perturbation
+    of one size crosses and of another does not. The return map is not differentiable there;
+    the check says so (the Jacobians at two perturbation sizes differ) instead of passing a
+    number, while the base alone gets its checked multiplier."""
     env = gym.make("lc_envs/ElasticArm-v0", max_episode_steps=-1, episode_seconds=30.0)
     base = closed_loop_floquet(env, make_controller("elastic-lc", env), settle_seconds=6.0)
+    assert base is not None and base.check["passed"], base and base.check
     result = closed_loop_floquet(env, make_controller("elastic-lc+adaptation", env), settle_seconds=6.0)
-    assert result is not None and result.check["passed"], result and result.check
-    assert base.check["max_by_delta"][0] < result.check["max_by_delta"][0] < 1.0
+    assert result is not None and not result.check["passed"]
+    assert "not differentiable" in result.check["reason"] or "disagrees" in result.check["reason"]
