@@ -24,6 +24,12 @@ checking and reading the observation, the diagnostics of the last tick and the i
 state. A bad observation (wrong shape, NaN or inf, H_d < 0) raises ``ValueError`` before any
 internal state changes, and so does a tick whose torques come out non-finite: the state is
 never poisoned.
+
+With ``adaptation=True`` (names ``"<controller>+adaptation"``) a controller also corrects its
+own model online from the measured energy balance (:mod:`baselines.adaptation`): before each
+tick's law it adds the tick to the estimator, and where a window closes it rescales the links
+of its model (a private copy) in place and refreshes what depends on them
+(:meth:`_model_changed`). The estimator's state is part of ``state_dict``.
 """
 
 from __future__ import annotations
@@ -144,8 +150,8 @@ class AnalyticController(ABC):
         if not math.isfinite(u.dot(u)) and not np.isfinite(u).all():
             # _act commits the internal state only after the torques are computed; roll back
             raise ValueError(f"{self.name}: the control law gave non-finite torques {u.tolist()} for this state")
-        self._parts_now = parts
         if self.adaptation is not None:
+            self._parts_now = parts
             self.command_sent(u)
         return u
 

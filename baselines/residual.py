@@ -31,8 +31,8 @@
 
   The base runs at every control tick; with ``action_repeat=k`` the residual is held for k
   ticks and their rewards are summed: the motion is the same as at ``action_repeat=1`` with
-  the action held by the caller for k steps (the model correction too moves at every tick).
-  ``a = 0`` reproduces the base controller bit for bit. ``base_randomization`` draws base options anew at every reset (domain
+  the action held by the caller for k steps. ``a = 0`` reproduces the base controller bit
+  for bit. ``base_randomization`` draws base options anew at every reset (domain
   randomization over the base's model error, from a generator seeded by
   ``reset(seed=...)``). A base that fails (no constrained minimum, non-finite torques) ends
   the episode with ``truncated=True`` and the reason in ``info``.
@@ -42,15 +42,15 @@
   (with its internal state) and optionally the base controller's internal state.
 - :class:`ZeroResidual`: the policy a ≡ 0, for evaluating what a residual environment does
   without an agent (the base alone).
+- :func:`make_residual_env`: the registered ``lc_envs/ElasticArmResidual-v0`` and
+  ``lc_envs/FrictionArmResidual-v0`` (each plant with its analytic base; the ids are
+  registered by :mod:`lc_envs.registration` with a string entry point to this function).
 
 **The observation contract.** What the agent observes is the measured plant state (with the
 plant's noise and delay), H_d, and what the base and the features compute from it with their
 own models: nothing of the plant's ``info``. The exact plant quantities in ``info`` (H, x,
 ẋ, v of the true state) are for the training reward and the metrics only
 (``tests/test_observation_contract.py``).
-- :func:`make_residual_env`: the registered ``lc_envs/ElasticArmResidual-v0`` and
-  ``lc_envs/FrictionArmResidual-v0`` (each plant with its analytic base; the ids are
-  registered by :mod:`lc_envs.registration` with a string entry point to this function).
 """
 
 from __future__ import annotations
