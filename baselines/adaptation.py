@@ -89,7 +89,7 @@ _FRICTION_PRIOR = 1.0
 class EnergyBalanceEstimator:
     """Link scales θ̂ (and friction π̂) of a prior model from the measured energy balance.
 
-    One call of :meth:`tick` per control tick; its state (the normal equations, the two
+    One call of :meth:`tick` per control tick; its state (the accumulated sums, the two
     windows open across a boundary and the previous tick) is in :meth:`state_dict`.
 
     Args:
