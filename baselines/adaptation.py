@@ -133,7 +133,7 @@ class EnergyBalanceEstimator:
         self._prior_mean = np.concatenate([np.ones(self.n), np.zeros(size - self.n)])
         self._noise_floor = float(noise_std) ** 2
         self._threshold = float(threshold)
-        self.reset(np.zeros(self.n), np.zeros(self.n))
+        self.reset()
 
     @property
     def link_scale(self) -> np.ndarray:
@@ -148,8 +148,8 @@ class EnergyBalanceEstimator:
              + pin.computePotentialEnergyRegressor(model, data, q)).reshape(self.n, 10)
         return (y * self._phi).sum(axis=1)
 
-    def reset(self, q: np.ndarray, qdot: np.ndarray) -> None:
-        """Back to the prior; the first window starts at the first tick."""
+    def reset(self) -> None:
+        """Back to the prior; the first window starts at the next tick."""
         size = len(self._prior_mean)
         self.gram, self.moment, self.work_sq = np.zeros((size, size)), np.zeros(size), np.zeros(1)
         self.estimate = self._prior_mean.copy()
@@ -160,7 +160,7 @@ class EnergyBalanceEstimator:
         self.work, self.viscous, self.coulomb = np.zeros(2), np.zeros((2, self.n)), np.zeros((2, self.n))
         self.energy_start, self.block_energy = np.zeros((2, self.n)), np.zeros(self.n)
         self.phase, self.started = np.zeros(1), np.zeros(2)
-        self.q, self.qdot = q.copy(), qdot.copy()
+        self.q, self.qdot = np.zeros(self.n), np.zeros(self.n)
         self.tau = np.full(self.n, np.nan)  # no tick yet
 
     def start_torque(self, tau: np.ndarray) -> None:
@@ -178,8 +178,7 @@ class EnergyBalanceEstimator:
     def tick(self, q: np.ndarray, qdot: np.ndarray, tau: np.ndarray) -> np.ndarray | None:
         """Add the tick that ends at (q, q̇) with the link torque ``tau`` [N m] at its end; when
         a window closes, the new bounded link scales θ̂ (else None)."""
-        first = np.isnan(self.tau[0])
-        if first:  # the first sample of an episode: a window starts with weight 0
+        if np.isnan(self.tau[0]):  # the first sample of an episode: a window starts with weight 0
             self.phase[0] = 0.0
             self._sample(q, qdot, tau, 0)
             self.q, self.qdot = q.copy(), qdot.copy()

@@ -119,7 +119,7 @@ class AnalyticController(ABC):
         obs = self._checked(obs)
         parts = tuple(obs[s] for s in self._parts)
         if self.adaptation is not None:
-            self.adaptation.reset(parts[0], parts[1])
+            self.adaptation.reset()
             self._set_link_scale(self.adaptation.link_scale)
         self._reset(*parts)
         self._last = {}

@@ -74,6 +74,8 @@ __all__ = ["MODES", "PUSH_GATE", "RESIDUAL_BASES", "RESIDUAL_DEFAULTS", "Residua
 #: the residual's action spaces (module docstring)
 MODES = ("torque", "nullspace", "link", "link_target", "push")
 _BASE_MODES = ("link", "link_target", "push")
+#: the modes whose action passes through the base's law as a link torque
+_LINK_MODES = ("link", "link_target")
 #: the modes whose entry is a force along the nullspace direction
 _NULLSPACE_MODES = ("nullspace", "push")
 #: the energy deficits 1 − H_base/H_d where the push starts and reaches its full scale
@@ -201,7 +203,7 @@ class ResidualAction(gym.Wrapper):
         if not np.isfinite(a).all():
             raise ValueError(f"residual action contains NaN or inf: {a.tolist()}")
         a = np.clip(a, -1.0, 1.0)
-        through_base = self.mode in ("link", "link_target")
+        through_base = self.mode in _LINK_MODES
         target = 1.0 + self.target_scale * float(a[-1]) if self.mode == "link_target" else None
         total, sq, work, peak = 0.0, 0.0, 0.0, 0.0
         dt = self._plant.dt
