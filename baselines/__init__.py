@@ -9,8 +9,8 @@ the residual-action wrappers that put a learned policy on top of a controller.
 >>> obs, *_ = env.step(ctrl.act(obs))
 """
 
-from baselines.gains import DEFAULT_GAINS, Gains
+from baselines.gains import Gains, default_gains
 from baselines.policy import AnalyticController
 from baselines.registry import CONTROLLERS, controller_names, make_controller
 
-__all__ = ["CONTROLLERS", "DEFAULT_GAINS", "AnalyticController", "Gains", "controller_names", "make_controller"]
+__all__ = ["CONTROLLERS", "AnalyticController", "Gains", "controller_names", "default_gains", "make_controller"]

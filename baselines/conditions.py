@@ -1,7 +1,8 @@
 """Imperfection conditions: named sets of plant and controller options under which the designs
 are compared (``lc-eval --condition``, ``lc-train --condition``, the ``designs-*`` scenarios).
 
-Each condition is a change from the nominal set-up of one or both arms:
+Each condition is a change from the nominal set-up; a plant's declaration names the conditions
+it is compared under (:attr:`lc_envs.registration.Plant.conditions`). The shipped ones:
 
 - ``nominal``: the plant and the controllers' models as shipped;
 - ``model-mass-10%``, ``model-mass+10%`` (ElasticArm), ``model-mass+20%`` (FrictionArm):
@@ -29,7 +30,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-from lc_envs.registration import ELASTIC_ARM, FRICTION_ARM, plant_id
+from lc_envs.registration import PLANTS, plant_id
 
 __all__ = ["CONDITIONS", "Condition", "conditions_for", "get_condition"]
 
@@ -41,14 +42,12 @@ class Condition:
     Attributes:
         name: the condition's name (the ``condition`` field of the episode records).
         description: one line for tables and ``--help``.
-        plants: the plant ids it applies to.
         env_kwargs: plant keywords.
         controller_kwargs: options of the analytic controller (or of a residual's base).
     """
 
     name: str
     description: str
-    plants: tuple[str, ...]
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     controller_kwargs: dict[str, Any] = field(default_factory=dict)
 
@@ -63,34 +62,38 @@ class Condition:
         return out
 
     def check_plant(self, env_id: str) -> None:
-        """Raise ValueError if the condition does not apply to ``env_id``'s plant."""
-        if plant_id(env_id) not in self.plants:
-            raise ValueError(f"condition {self.name!r} applies to {', '.join(self.plants)}, not to {env_id}")
+        """Raise ValueError if ``env_id``'s plant is not declared with this condition."""
+        plant = PLANTS[plant_id(env_id)]
+        if self.name not in plant.conditions:
+            plants = [pid for pid, p in PLANTS.items() if self.name in p.conditions]
+            raise ValueError(f"condition {self.name!r} applies to {', '.join(plants) or 'no declared plant'}, not to "
+                             f"{env_id} (its conditions: {', '.join(plant.conditions)})")
 
 
-_BOTH = (ELASTIC_ARM, FRICTION_ARM)
 CONDITIONS: dict[str, Condition] = {c.name: c for c in (
-    Condition("nominal", "the plant and the controllers' models as shipped", _BOTH),
-    Condition("model-mass-10%", "controller model: link masses and inertias x 0.9", (ELASTIC_ARM,),
+    Condition("nominal", "the plant and the controllers' models as shipped"),
+    Condition("model-mass-10%", "controller model: link masses and inertias x 0.9",
               controller_kwargs={"model_mass_scale": 0.9}),
-    Condition("model-mass+10%", "controller model: link masses and inertias x 1.1", (ELASTIC_ARM,),
+    Condition("model-mass+10%", "controller model: link masses and inertias x 1.1",
               controller_kwargs={"model_mass_scale": 1.1}),
-    Condition("model-mass+20%", "controller model: link masses and inertias x 1.2", (FRICTION_ARM,),
+    Condition("model-mass+20%", "controller model: link masses and inertias x 1.2",
               controller_kwargs={"model_mass_scale": 1.2}),
     Condition("model-mass+25%", "controller model: link masses and inertias x 1.25 (beyond the training range)",
-              (ELASTIC_ARM,), controller_kwargs={"model_mass_scale": 1.25}),
+              controller_kwargs={"model_mass_scale": 1.25}),
     Condition("model-payload", "controller model: the last link's mass and inertia x 0.77 (a payload it lacks)",
-              (ELASTIC_ARM,), controller_kwargs={"model_mass_scale": [1.0, 1.0, 0.77]}),
+              controller_kwargs={"model_mass_scale": [1.0, 1.0, 0.77]}),
     Condition("model-mass+35%", "controller model: link masses and inertias x 1.35 (beyond the training range)",
-              (FRICTION_ARM,), controller_kwargs={"model_mass_scale": 1.35}),
+              controller_kwargs={"model_mass_scale": 1.35}),
     Condition("model-forearm-30%", "controller model: the last three links' masses and inertias x 0.7 (a payload it lacks)",
-              (FRICTION_ARM,), controller_kwargs={"model_mass_scale": [1.0, 1.0, 1.0, 0.7, 0.7, 0.7]}),
-    Condition("delay-3", "actuation delay of 3 control periods (3 ms)", _BOTH, env_kwargs={"action_delay": 3}),
-    Condition("obs-noise", "measurement noise, std 0.002 rad and rad/s", _BOTH, env_kwargs={"obs_noise": 0.002}),
+              controller_kwargs={"model_mass_scale": [1.0, 1.0, 1.0, 0.7, 0.7, 0.7]}),
+    Condition("delay-3", "actuation delay of 3 control periods (3 ms)",
+              env_kwargs={"action_delay": 3}),
+    Condition("obs-noise", "measurement noise, std 0.002 rad and rad/s",
+              env_kwargs={"obs_noise": 0.002}),
     Condition("friction-x2", "plant friction f_v = f_c = 0.5 (twice the default), unknown to the controllers",
-              (FRICTION_ARM,), env_kwargs={"viscous_friction": 0.5, "coulomb_friction": 0.5}),
+              env_kwargs={"viscous_friction": 0.5, "coulomb_friction": 0.5}),
     Condition("low-energy", "H_d = 0.05 J (a quarter of the default): slow motion, frequent sticking",
-              (FRICTION_ARM,), env_kwargs={"H_d": 0.05}),
+              env_kwargs={"H_d": 0.05}),
 )}
 
 
@@ -106,6 +109,5 @@ def get_condition(name: str) -> Condition:
 
 
 def conditions_for(env_id: str) -> tuple[Condition, ...]:
-    """The conditions that apply to ``env_id``'s plant, nominal first."""
-    pid = plant_id(env_id)
-    return tuple(c for c in CONDITIONS.values() if pid in c.plants)
+    """The conditions ``env_id``'s plant is declared with, in the declaration's order (nominal first)."""
+    return tuple(get_condition(name) for name in PLANTS[plant_id(env_id)].conditions)

@@ -1,36 +1,14 @@
-"""Gains and options of the analytic controllers: frozen, validated dataclasses, and their
-defaults per environment.
+"""Gains and options of the analytic controllers: frozen, validated dataclasses.
 
 Each controller takes one :class:`Gains` subclass. Values are checked when the instance is
 made (an error names the gain and its accepted range) and again against the task's
 dimensions when a controller is built (:meth:`Gains.shaped`: a scalar becomes a diagonal,
 ``n`` is the number of joints, ``m = n − 1`` the number of constraint coordinates).
-``DEFAULT_GAINS`` holds one instance per (environment, controller); keyword overrides
-make a new instance (:meth:`Gains.replace`), unknown names raise ``TypeError`` listing the
+Keyword overrides make a new instance (:meth:`Gains.replace`), unknown names raise ``TypeError`` listing the
 accepted ones.
 
-FrictionArm-v0, Paper F Table I ("gains used for one arm"): the table lists six entries per
-arm for D_s and K_s, one per joint; our constraint F(27) has five coordinates, x_i for
-joints i = 2..6 (joint 1 is the free one), so coordinate x_i takes the entry of joint i and
-the first entry is dropped:
-
-    D_s = diag(60, 50, 66, 51, 51) 1/s,   K_s = diag(2.5, 2, 1.5, 1, 1) N m s/rad,
-    κ = 30 1/s,  Q_s = 0.07 1/s,  P = diag(10·I₆, 1·I₆) (viscous, Coulomb),  K_H = 5 s/rad².
-
-The rigid controller of Paper F's ref. [5] (``rigid-lc``) has a PD on x instead of the sliding
-PID; its defaults are the sliding PID's proportional action without the integral:
-f_x = −K_s (ẋ + D_s x), i.e. K_x = K_s D_s, D_x = K_s.
-
-ElasticArm-v0, Paper E Table II: K_x = diag(400 N/m, 400 N m/rad), D_x = diag(36 N s/m,
-36 N m s/rad), K_τ = 1600 1/s², D_τ = 64 1/s, K_η = 100 N m/rad, D_η = 16 N m s/rad,
-K_H = 0.3 1/J (the table prints s²/(kg m²)).
-
-The cascaded design of Paper E Sec. V uses the rigid law with Table II's K_x, D_x and the
-torque-loop gains of Fig. 9 (K_τ = 1e4 1/s², D_τ = 160 1/s; the high-gain case 1e8, 16³).
-The paper gives no K_H for it; K_H = 5 s/rad² makes the ideal (perfectly tracked) cascade
-reach H_d about as fast as ``elastic-lc`` from the paper start (within 1 % after 2 s).
-Feedforward ``none`` (a PD on the torque error, no derivatives of τ_des) is the variant that
-the paper's argument about Fig. 9 implies (docs/paper-e.md).
+The default gains of each controller on each plant are part of the plant's declaration
+(:mod:`lc_envs.plants`, with the papers' tables they come from; :func:`default_gains`).
 """
 
 from __future__ import annotations
@@ -41,10 +19,10 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from lc_envs.registration import ELASTIC_ARM, FRICTION_ARM
+from lc_envs.registration import Plant
 from lc_envs.validation import as_matrix_spd, as_scalar, as_vector, check_keys, numeric_array
 
-__all__ = ["DEFAULT_GAINS", "CascadedGains", "ElasticGains", "FrictionGains", "Gains", "RigidGains"]
+__all__ = ["CascadedGains", "ElasticGains", "FrictionGains", "Gains", "RigidGains", "default_gains"]
 
 
 # --- what a gain may be ----------------------------------------------------------------------
@@ -283,21 +261,13 @@ class CascadedGains(Gains):
                                  doc="sampled realization of the torque loop (baselines.torque_loop)")
 
 
-_FRICTION_D_S = (60.0, 50.0, 66.0, 51.0, 51.0)
-_FRICTION_K_S = (2.5, 2.0, 1.5, 1.0, 1.0)
-#: on FrictionArm a link-scale error costs less energy than on ElasticArm (Paper F's potential
-#: holds no mass), and the model must move before friction stops the arm (baselines.adaptation)
-_FRICTION_THRESHOLD = 0.03
+def default_gains(gains_class: type[Gains], plant: Plant) -> Gains:
+    """The default gains of ``gains_class``'s controller on a plant, from its declaration.
 
-DEFAULT_GAINS: dict[tuple[str, str], Gains] = {
-    (ELASTIC_ARM, "elastic-lc"): ElasticGains(
-        K_x=[400.0, 400.0], D_x=[36.0, 36.0], K_tau=1600.0, D_tau=64.0, K_eta=100.0, D_eta=16.0, K_H=0.3, alpha=0.0),
-    (ELASTIC_ARM, "cascaded"): CascadedGains(
-        K_x=[400.0, 400.0], D_x=[36.0, 36.0], K_H=5.0, K_tau=1e4, D_tau=160.0, feedforward="none"),
-    (FRICTION_ARM, "friction-lc"): FrictionGains(
-        K_H=5.0, kappa=30.0, Q_s=0.07, D_s=_FRICTION_D_S, K_s=_FRICTION_K_S, P=[10.0] * 6 + [1.0] * 6,
-        adaptation_threshold=_FRICTION_THRESHOLD),
-    (FRICTION_ARM, "rigid-lc"): RigidGains(
-        K_H=5.0, K_x=np.multiply(_FRICTION_K_S, _FRICTION_D_S), D_x=_FRICTION_K_S,
-        adaptation_threshold=_FRICTION_THRESHOLD),
-}
+    Raises:
+        ValueError: if the plant declares no gains for that controller.
+    """
+    if gains_class.controller not in plant.controllers:
+        raise ValueError(f"controller {gains_class.controller!r} does not apply to {plant.id}; "
+                         f"available there: {', '.join(sorted(plant.controllers))}")
+    return gains_class(**plant.controllers[gains_class.controller])

@@ -43,8 +43,9 @@ import numpy as np
 import pinocchio as pin
 
 from baselines.adaptation import EnergyBalanceEstimator
-from baselines.gains import DEFAULT_GAINS, Gains
+from baselines.gains import Gains, default_gains
 from lc_envs.base_env import LimitCycleEnv
+from lc_envs.registration import plant_of
 
 __all__ = ["AnalyticController"]
 
@@ -56,7 +57,7 @@ class AnalyticController(ABC):
         env: the environment (wrapped or not); the controller reads its task, its control
             period and observation layout, and its Pinocchio model (nominal, or perturbed
             through ``model_mass_scale``).
-        gains: the controller's gains (default: ``DEFAULT_GAINS`` for this environment).
+        gains: the controller's gains (default: the plant declaration's, :func:`~baselines.gains.default_gains`).
         **overrides: single gains or options replacing those of ``gains``.
     """
 
@@ -72,15 +73,15 @@ class AnalyticController(ABC):
     def __init__(self, env, gains: Gains | None = None, **overrides: Any):
         plant = getattr(env, "unwrapped", None)
         if not isinstance(plant, LimitCycleEnv):
-            raise TypeError(f"{self.name} needs an lc_envs environment (gym.make('lc_envs/...')), got {env!r}")
+            raise TypeError(f"{self.name} needs an lc_envs plant environment (gym.make('lc_envs/...')), got {env!r}")
+        declaration = plant_of(plant)
         if gains is None:
-            if (plant.env_id, self.name) not in DEFAULT_GAINS:
-                raise ValueError(f"controller {self.name!r} has no default gains for {plant.env_id}")
-            gains = DEFAULT_GAINS[(plant.env_id, self.name)]
+            gains = default_gains(self.gains_class, declaration)
         if not isinstance(gains, self.gains_class):
             raise TypeError(f"{self.name} takes {self.gains_class.__name__}, got {type(gains).__name__}")
         self.gains = gains.replace(**overrides).shaped(plant.dynamics.nq)
-        self.env_id = plant.env_id
+        #: the id of the plant the controller was built for
+        self.env_id = declaration.id
         self.dt = plant.control_dt
         self.obs_slices = plant.obs_slices
         #: the observation and action spaces of the environment the controller was built for
@@ -242,10 +243,15 @@ class AnalyticController(ABC):
         FrictionArm's are both 13 long); wherever a controller meets an environment (lc-eval's
         rollouts, the residual wrappers, the Floquet estimate) this check runs.
         """
-        plant = getattr(env, "unwrapped", None)
-        env_id = getattr(plant, "env_id", type(plant).__name__)
-        if env_id != self.env_id or plant.observation_space.shape != self.observation_space.shape:
+        try:
+            env_id = plant_of(env).id
+        except TypeError:
+            env_id = repr(env)
+        if env_id != self.env_id:
             raise ValueError(f"{self.name} was built for {self.env_id}, not for {env_id}")
+        if env.observation_space.shape != self.observation_space.shape:
+            raise ValueError(f"{self.name} was built for {self.env_id}'s observations {self.observation_space.shape}, "
+                             f"not for {env.observation_space.shape} (a residual environment's?)")
 
     # --- Stable-Baselines3 policy interface -------------------------------------------------
 

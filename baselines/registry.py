@@ -1,6 +1,6 @@
 """Controllers by name: ``make_controller(name, env, **overrides)``.
 
-Defaults come from :mod:`baselines.gains` for the environment at hand; keyword overrides
+Defaults come from the plant's declaration (:mod:`lc_envs.plants`); keyword overrides
 replace single gains or options. Unknown names, unknown options and invalid gains raise a
 clear error.
 """
@@ -12,9 +12,9 @@ from typing import Any
 from baselines.cascaded import CascadedController
 from baselines.elastic import ElasticLimitCycleController
 from baselines.friction import FrictionCompensatedController
-from baselines.gains import DEFAULT_GAINS
 from baselines.policy import AnalyticController
 from baselines.rigid import RigidLimitCycleController
+from lc_envs.registration import PLANTS, plant_id, plant_of
 
 __all__ = ["ADAPTATION_SUFFIX", "CONTROLLERS", "controller_names", "make_controller"]
 
@@ -28,7 +28,7 @@ def controller_names(env_id: str | None = None) -> list[str]:
     """Registered controller names (those with defaults for ``env_id`` if given)."""
     if env_id is None:
         return sorted(CONTROLLERS)
-    return sorted(name for (eid, name) in DEFAULT_GAINS if eid == env_id)
+    return sorted(name for name in PLANTS[plant_id(env_id)].controllers if name in CONTROLLERS)
 
 
 #: the suffix of a controller name that switches its model adaptation on
@@ -47,10 +47,8 @@ def make_controller(name: str, env, **overrides: Any) -> AnalyticController:
         name, overrides = name[:-len(ADAPTATION_SUFFIX)], {**overrides, "adaptation": True}
     if name not in CONTROLLERS:
         raise ValueError(f"unknown controller {name!r}; available: {', '.join(sorted(CONTROLLERS))}")
-    env_id = getattr(getattr(env, "unwrapped", None), "env_id", None)
-    if env_id is None:
-        raise TypeError(f"make_controller needs an lc_envs environment (gym.make('lc_envs/...')), got {env!r}")
-    if (env_id, name) not in DEFAULT_GAINS:
-        raise ValueError(f"controller {name!r} does not apply to {env_id}; "
-                         f"available there: {', '.join(controller_names(env_id))}")
+    plant = plant_of(env)
+    if name not in plant.controllers:
+        raise ValueError(f"controller {name!r} does not apply to {plant.id}; "
+                         f"available there: {', '.join(controller_names(plant.id))}")
     return CONTROLLERS[name](env, **overrides)

@@ -30,7 +30,7 @@ from baselines import CONTROLLERS, controller_names
 from baselines.conditions import CONDITIONS, get_condition
 from baselines.registry import ADAPTATION_SUFFIX
 from eval.scenarios import SCENARIOS, Case, Scenario, get_scenario
-from lc_envs.registration import PLANT_IDS, plant_id
+from lc_envs.registration import PLANTS, plant_id
 
 __all__ = ["main"]
 
@@ -104,10 +104,11 @@ def _list() -> str:
             lines.append(f"      ... {len(s.cases) - 12} more cases")
     lines.append("Conditions (--condition):")
     for c in CONDITIONS.values():
-        lines.append(f"  {c.name:<24} {c.description}  [{', '.join(c.plants)}]")
+        plants = [pid for pid, plant in PLANTS.items() if c.name in plant.conditions]
+        lines.append(f"  {c.name:<24} {c.description}  [{', '.join(plants)}]")
     lines.append("Controllers:")
     for name in sorted(CONTROLLERS):
-        envs = [eid for eid in PLANT_IDS if name in controller_names(eid)]
+        envs = [eid for eid in PLANTS if name in controller_names(eid)]
         lines.append(f"  {name:<24} {CONTROLLERS[name].__doc__.strip().splitlines()[0]}  [{', '.join(envs)}]")
     lines.append(f"  {'<name>' + ADAPTATION_SUFFIX:<24} the controller with its model adapted online from the measured energy "
                  "balance (baselines.adaptation)")

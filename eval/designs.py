@@ -37,7 +37,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from lc_envs.registration import ELASTIC_ARM, FRICTION_ARM, residual_id
+from lc_envs.plants import ELASTIC_ARM, FRICTION_ARM
+from lc_envs.registration import residual_id
 
 __all__ = ["ANALYTIC_DESIGNS", "ELASTIC_RESIDUAL_TRIED", "LEARNED_DESIGNS", "POLICIES", "POLICY_DIR", "PolicySpec"]
 

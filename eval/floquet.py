@@ -45,6 +45,8 @@ from typing import Any
 
 import numpy as np
 
+from baselines.residual import ResidualEnv
+
 __all__ = ["DELTAS", "FloquetResult", "closed_loop_floquet", "return_map_jacobian"]
 
 #: perturbation sizes of the two Jacobians (state units: rad, rad/s)
@@ -199,7 +201,7 @@ class _ClosedLoop:
     def __init__(self, env, policy, seed: int, hold: int = 1):
         self.env, self.policy, self.seed, self.hold = env, policy, seed, hold
         self._tick, self._action = 0, None
-        self.plant = env.unwrapped
+        self.plant = env.unwrapped.plant
         self.slices = {k: s for k, s in self.plant.obs_slices.items() if k != "H_d"}
         self.n_state = max(s.stop for s in self.slices.values())
         self.obs = None
@@ -212,7 +214,8 @@ class _ClosedLoop:
         """Record what ``set_state`` restores: the policy's state and the pending actions."""
         self._policy_state = self.policy.state_dict()
         self._pending = self.plant.pending_actions()
-        self._base_state = _base_state_dict(self.env)
+        residual = _residual(self.env)
+        self._base_state = None if residual is None else residual.base_state_dict()
 
     def set_state(self, x: np.ndarray) -> None:
         options = {k: x[s] for k, s in self.slices.items()}
@@ -237,16 +240,9 @@ class _ClosedLoop:
         return self.state()
 
 
-def _wrapper_attr(env, name: str):
-    try:
-        return env.get_wrapper_attr(name)
-    except AttributeError:
-        return None
-
-
-def _base_state_dict(env):
-    method = _wrapper_attr(env, "base_state_dict")
-    return None if method is None else method()
+def _residual(env) -> ResidualEnv | None:
+    """The residual environment ``env`` is, or None for a plant."""
+    return env.unwrapped if isinstance(env.unwrapped, ResidualEnv) else None
 
 
 def closed_loop_floquet(env, policy, settle_seconds: float, seed: int = 0,
@@ -260,25 +256,24 @@ def closed_loop_floquet(env, policy, settle_seconds: float, seed: int = 0,
     action held for as many ticks instead (the same motion, section crossings resolved to the
     control tick rather than interpolated between agent steps 10 ms apart: docs/harness.md).
     """
-    plant = env.unwrapped
-    check = getattr(policy, "check_env", None)
-    if check is not None:
-        check(env)
+    plant = env.unwrapped.plant
+    policy.check_env(env)
     orbit = plant.task.reference_orbit(plant.task.schedule(0.0))
     if orbit.period is None:
         return None
-    hold = _action_repeat(env)
+    residual = _residual(env)
+    hold = 1 if residual is None else residual.action_repeat
     if hold > 1:
-        env.set_wrapper_attr("action_repeat", 1)
+        residual.action_repeat = 1
     try:
         return _settled_floquet(env, policy, seed, orbit, settle_seconds, min_amplitude, hold)
     finally:
         if hold > 1:
-            env.set_wrapper_attr("action_repeat", hold)
+            residual.action_repeat = hold
 
 
 def _settled_floquet(env, policy, seed, orbit, settle_seconds, min_amplitude, hold) -> FloquetResult | None:
-    plant = env.unwrapped
+    plant = env.unwrapped.plant
     loop = _ClosedLoop(env, policy, seed, hold)
     q_slice = loop.slices["q"]
 
@@ -307,8 +302,3 @@ def _settled_floquet(env, policy, seed, orbit, settle_seconds, min_amplitude, ho
     x_star = loop.state()
     loop.freeze()
     return checked_floquet(loop.set_state, loop.step, section, x_star, dt, orbit.period)
-
-
-def _action_repeat(env) -> int:
-    repeat = _wrapper_attr(env, "action_repeat")
-    return 1 if repeat is None else int(repeat)

@@ -33,6 +33,7 @@ import gymnasium as gym
 import numpy as np
 from tqdm import tqdm
 
+from baselines.protocol import Policy
 from eval.metrics import episode_metrics
 from eval.records import EpisodeLog, jsonable, read_episodes
 from eval.scenarios import Case
@@ -65,20 +66,16 @@ class EpisodeResult:
     trajectory: Trajectory | None
 
 
-def make_policy(case: Case, env):
-    """The policy of a case: a trained one (``policy_dir``), the zero residual
-    (:class:`baselines.residual.ZeroResidual`) or an analytic controller from the registry."""
+def make_policy(case: Case, env) -> Policy:
+    """The policy of a case: a trained one (``policy_dir``), or one of
+    :func:`baselines.protocol.make_policy` by name."""
     if case.policy_dir is not None:
         from baselines.learned import LearnedPolicy
 
         return LearnedPolicy(case.policy_dir)
-    from baselines.residual import ZeroResidual
+    from baselines.protocol import make_policy as policy_by_name
 
-    if case.controller == ZeroResidual.name:
-        return ZeroResidual(env)
-    from baselines import make_controller
-
-    return make_controller(case.controller, env, **case.controller_kwargs)
+    return policy_by_name(case.controller, env, **case.controller_kwargs)
 
 
 _ENV_CACHE_SIZE = 8
@@ -106,10 +103,8 @@ def check_cases(cases: Sequence[Case]) -> None:
     """Build every case's environment and policy once: bad keywords, controllers or policy
     directories raise here (ValueError, TypeError) instead of in a worker mid-run."""
     for case in cases:
-        policy = make_policy(case, case_env(case.env_id, case.env_kwargs))
-        check = getattr(policy, "check_env", None)
-        if check is not None:
-            check(case_env(case.env_id, case.env_kwargs))
+        env = case_env(case.env_id, case.env_kwargs)
+        make_policy(case, env).check_env(env)
 
 
 def run_episode(case: Case, seed: int, floquet: dict[str, Any] | None, progress: Callable[[int], None] | None = None
@@ -118,7 +113,7 @@ def run_episode(case: Case, seed: int, floquet: dict[str, Any] | None, progress:
     env = case_env(case.env_id, case.env_kwargs)
     policy = make_policy(case, env)
     traj = rollout(env, policy, seed, record_hz=case.record_hz, progress=progress)
-    task = env.unwrapped.task
+    task = env.unwrapped.plant.task
     orbits = {float(h): task.reference_orbit(h) for h in {h for _, h in traj.schedule}}
     record = {
         "env": case.env_id, "controller": case.controller, "case": case.name, "seed": seed,
@@ -136,7 +131,7 @@ def case_floquet(case: Case, seed: int) -> dict[str, Any]:
     oscillation is sustained or the estimate fails its checks."""
     from eval.floquet import closed_loop_floquet
 
-    plant = case_env(case.env_id, case.env_kwargs).unwrapped
+    plant = case_env(case.env_id, case.env_kwargs).unwrapped.plant
     h_d = plant.task.schedule.values[-1]
     settle = min(plant.config.episode_seconds, FLOQUET_SETTLE_SECONDS)
     if h_d <= 0.0:
@@ -154,7 +149,7 @@ def case_floquet(case: Case, seed: int) -> dict[str, Any]:
 
 def episode_steps(case: Case) -> int:
     """Control steps of one episode of a case."""
-    return case_env(case.env_id, case.env_kwargs).get_wrapper_attr("episode_steps")
+    return case_env(case.env_id, case.env_kwargs).unwrapped.episode_steps
 
 
 def _episode_task(case: Case, seed: int, floquet: dict[str, Any] | None, save_dir: str | None, progress=None):

@@ -14,7 +14,7 @@ from typing import Any
 from baselines.conditions import conditions_for
 from eval.designs import ANALYTIC_DESIGNS, LEARNED_DESIGNS, POLICIES, POLICY_DIR
 from eval.expectations import Expectation, Value
-from lc_envs.registration import ELASTIC_ARM, FRICTION_ARM
+from lc_envs.plants import ELASTIC_ARM, FRICTION_ARM
 
 __all__ = ["SCENARIOS", "Case", "Grid", "Scenario", "Sweep", "get_scenario"]
 

@@ -61,16 +61,14 @@ def rollout(env, policy, seed: int | None, record_hz: float = 1000.0, progress=N
 
     Args:
         env: an lc_envs environment (wrapped or not); it is reset with ``seed``.
-        policy: the controller or policy adapter.
+        policy: a :class:`baselines.protocol.Policy`.
         seed: the episode's seed.
         record_hz: at most this many recorded samples per simulated second.
         progress: optional callable(steps_done) called every 1000 steps (progress bars).
         reset_options: passed to ``env.reset``.
     """
-    plant = env.unwrapped
-    check = getattr(policy, "check_env", None)
-    if check is not None:
-        check(env)
+    plant = env.unwrapped.plant
+    policy.check_env(env)
     every = max(1, int(round(1.0 / (record_hz * plant.control_dt))))
     start = time.perf_counter()
     obs, info = env.reset(seed=seed, options=reset_options)
@@ -89,7 +87,7 @@ def rollout(env, policy, seed: int | None, record_hz: float = 1000.0, progress=N
 
     record(info, u_prev)
     sq, work, peak, total_reward = 0.0, 0.0, 0.0, 0.0
-    steps, reason, t_prev = 0, None, info["time"]
+    steps, reason = 0, None
     while True:
         try:
             action = policy.act(obs)
@@ -103,15 +101,10 @@ def rollout(env, policy, seed: int | None, record_hz: float = 1000.0, progress=N
             reason = info.get("truncation_reason")
             break
         u = plant.data.ctrl.copy()  # the applied (clipped) torques
-        step_dt, t_prev = info["time"] - t_prev, info["time"]  # > dt with an action repeat
-        if "held_peak_torque" in info:  # a residual wrapper: the effort over every tick it held the action
-            sq += info["held_torque_sq_integral"]
-            work += info["held_motor_work_pos"]
-            peak = max(peak, info["held_peak_torque"])
-        else:
-            sq += float(u @ u) * step_dt
-            work += max(0.0, info["motor_power"]) * step_dt
-            peak = max(peak, float(np.abs(u).max()))
+        # the step's effort over every control tick it spans (several with an action repeat)
+        sq += info["torque_sq_integral"]
+        work += info["motor_work_pos"]
+        peak = max(peak, info["peak_torque"])
         if steps % every == 0 or terminated or truncated:
             record(info, u)
         if progress is not None and steps % 1000 == 0:

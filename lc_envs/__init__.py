@@ -1,12 +1,15 @@
 """lc-envs: energy-based limit-cycle control of robot arms, as Gymnasium environments.
 
-Importing the package registers the environments of :mod:`lc_envs.registration`:
+Importing the package registers the plants declared in :mod:`lc_envs.plants`:
 
 - ``lc_envs/ElasticArm-v0``: Paper E's 3-link elastic-joint arm (:mod:`lc_envs.elastic_arm`);
 - ``lc_envs/FrictionArm-v0``: Paper F's 6-DoF arm with joint friction (:mod:`lc_envs.friction_arm`);
 - ``lc_envs/ElasticArmResidual-v0``, ``lc_envs/FrictionArmResidual-v0``: the same plants with
   a residual action on top of their analytic controller and task features in the
   observation (:mod:`baselines.residual`, reached through a string entry point).
+
+A new plant is a :class:`~lc_envs.registration.Plant` passed to
+:func:`~lc_envs.registration.register_plant`.
 """
 
 import os
@@ -19,20 +22,16 @@ HAS_DISPLAY = bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"
 if not HAS_DISPLAY:
     os.environ.setdefault("MUJOCO_GL", "egl")
 
-from lc_envs.registration import (  # noqa: E402
-    ELASTIC_ARM,
-    FRICTION_ARM,
-    PLANT_IDS,
-    plant_id,
-    register_envs,
-    residual_id,
-)
+from lc_envs.plants import ELASTIC_ARM, FRICTION_ARM, PLANT_IDS, SHIPPED_PLANTS  # noqa: E402
+from lc_envs.registration import PLANTS, Plant, plant_id, plant_of, register_plant, residual_id  # noqa: E402
 
 try:
     __version__ = metadata.version("lc-envs")
 except metadata.PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0+unknown"
 
-__all__ = ["ELASTIC_ARM", "FRICTION_ARM", "HAS_DISPLAY", "PLANT_IDS", "__version__", "plant_id", "residual_id"]
+__all__ = ["ELASTIC_ARM", "FRICTION_ARM", "HAS_DISPLAY", "PLANTS", "PLANT_IDS", "Plant", "__version__", "plant_id",
+           "plant_of", "register_plant", "residual_id"]
 
-register_envs()
+for _plant in SHIPPED_PLANTS:
+    register_plant(_plant)

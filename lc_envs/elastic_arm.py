@@ -1,30 +1,12 @@
-"""ElasticArm-v0: the 3-link elastic-joint arm of Paper E, in the vertical plane.
+"""The 3-link elastic-joint arm of Paper E, in the vertical plane (``lc_envs/ElasticArm-v0``).
 
 Plant (MuJoCo, ``assets/elastic_arm.xml``), model E(3):
 
     M(q) q̈ + C(q, q̇) q̇ + g(q) = K (θ − q)
     B θ̈ + K (θ − q) = τ_m
 
-Task (Paper E Sec. V): x1 = z_ee − 0.8 m, x2 = ψ (end effector at 0.8 m, plate parallel to
-the floor), a horizontal oscillation of the end effector. Energy: E(14) with the
-controller state at its set point, H = ½ q̇ᵀMq̇ + U(η_d, q) − U(η_d, q*), where
-U(η, q) = U_g(q) + ½ (η − q)ᵀ K (η − q) and η_d = q* + K⁻¹ g(q*) makes the equilibrium
-q* the constrained (and unconstrained) minimum of U(η_d, ·).
-
-Choices the paper leaves open (see also the MJCF file):
-
-- angles from the upward vertical, base on the floor, centre of mass at mid-link;
-- the equilibrium q* is the configuration on the submanifold with the end effector above
-  the base (x_ee = 0): q* = (π/3, −2π/3, π/3) for the default height;
-- ``initial_state="paper"`` (like Fig. 4): the links at q0 = q* + (0.05, −0.10, 0.15) rad,
-  off the submanifold by x(q0) = (−3.7 cm, 0.10 rad), at rest and held there by the
-  springs (θ0 = q0 + K⁻¹ g(q0)); H(0) = 3.4 J;
-- ``initial_state="random"``: a point of the submanifold 0.1 to 0.3 rad (uniform, either
-  direction) along Zᵀ from q*, plus Gaussian noise of std ``reset_noise_scale`` on q, q̇ and θ − (q + K⁻¹g(q)).
-
-Observation (float64, 13): ``q`` [0:3] rad, ``qdot`` [3:6] rad/s, ``theta`` [6:9] rad,
-``theta_dot`` [9:12] rad/s, ``H_d`` [12] J (see ``obs_slices``).
-Action: motor torques τ_m [N m], Box(±torque_limit) (default ±1000 N m).
+The environment is documented in the form of Gymnasium's MuJoCo v5 environments in
+:class:`ElasticArmEnv`.
 """
 
 from __future__ import annotations
@@ -36,11 +18,11 @@ import mujoco
 import numpy as np
 import scipy.optimize
 
-from lc_envs.base_env import EnvConfig, LimitCycleEnv
+from lc_envs.base_env import LimitCycleEnv
+from lc_envs.config import EnvConfig
 from lc_envs.constrained_minimum import ConstrainedMinimizer
 from lc_envs.constraints import EndEffectorHeightOrientation, project_to_submanifold
 from lc_envs.potentials import ElasticPotential
-from lc_envs.registration import ELASTIC_ARM
 from lc_envs.tasks import LimitCycleTask
 from lc_envs.validation import as_scalar, as_vector
 
@@ -52,7 +34,7 @@ RANDOM_START_ALONG = (0.1, 0.3)  # rad along the submanifold, either direction
 
 @dataclasses.dataclass
 class ElasticArmConfig(EnvConfig):
-    """Keyword arguments of ElasticArm-v0 (on top of :class:`~lc_envs.base_env.EnvConfig`).
+    """Keyword arguments of ElasticArmEnv (on top of :class:`~lc_envs.config.EnvConfig`).
 
     Attributes:
         link_mass: link masses [kg] (None: the MJCF file's, Table I: 5 kg).
@@ -66,6 +48,7 @@ class ElasticArmConfig(EnvConfig):
             (then q* = q̄_x(η_d)).
     """
 
+    xml_file: str = "elastic_arm.xml"
     H_d: float | list = 1.0
     torque_limit: float | list = 1000.0
     link_mass: float | list | None = None
@@ -97,12 +80,59 @@ class ElasticArmConfig(EnvConfig):
 
 
 class ElasticArmEnv(LimitCycleEnv):
-    """Paper E's elastic-joint arm with the limit-cycle task. See the module docstring."""
+    """Paper E's elastic-joint arm with the limit-cycle task.
 
-    env_id = ELASTIC_ARM
-    xml_file = "elastic_arm.xml"
+    ## Description
+    Three links in the vertical plane, each driven through a linear spring K by a motor of
+    inertia B (Paper E, Table I). The task (Paper E Sec. V) is a horizontal oscillation of the
+    end effector: the submanifold x(q) = 0 with x1 = z_ee − ``constraint_height`` (0.8 m) and
+    x2 = ψ − ``constraint_orientation`` (the plate parallel to the floor), and on it the
+    energy E(14) with the controller state at its set point,
+    H = ½ q̇ᵀM(q)q̇ + U(η_d, q) − U(η_d, q*), U(η, q) = U_g(q) + ½ (η − q)ᵀK(η − q), where
+    η_d = q* + K⁻¹g(q*) makes the equilibrium q* the constrained (and unconstrained) minimum
+    of U(η_d, ·). Angles are measured from the upward vertical; the base is on the floor, each
+    centre of mass at mid-link. q* is the configuration on the submanifold with the end
+    effector above the base: (π/3, −2π/3, π/3) for the default height.
+
+    ## Action Space
+    ``Box(-torque_limit, torque_limit, (3,), float32)``: the motor torques τ_m [N m]
+    (default limit 1000 N m), clipped to the limit and applied in float64.
+
+    ## Observation Space
+    ``Box(-inf, inf, (13,), float64)``, named by ``obs_slices``: ``q`` [0:3] link angles
+    [rad], ``qdot`` [3:6] [rad/s], ``theta`` [6:9] motor angles [rad], ``theta_dot`` [9:12]
+    [rad/s], ``H_d`` [12] the desired energy [J]. With ``obs_noise`` the plant-state parts
+    carry Gaussian noise; with ``action_delay`` the motors apply older actions.
+
+    ## Rewards
+    r = −w_H ℓ(H̃²) − w_x ℓ(‖x‖²) − w_u ‖u‖² (:mod:`lc_envs.reward`), with H̃ = H − H_d of the
+    true state; ``info`` holds each term, the task's terms (H, H_d, H̃, x, ẋ, v) and the
+    tick's effort (:mod:`lc_envs.base_env`).
+
+    ## Starting State
+    ``initial_state="paper"`` (like Fig. 4): the links at q0 = q* + (0.05, −0.10, 0.15) rad,
+    off the submanifold, at rest and held there by the springs (θ0 = q0 + K⁻¹g(q0)).
+    ``"equilibrium"``: at rest at (q*, η_d). ``"random"``: a point of the submanifold 0.1 to
+    0.3 rad (uniform, either direction) along Zᵀ from q*, plus Gaussian noise of std
+    ``reset_noise_scale`` on q, q̇ and θ − (q + K⁻¹g(q)). ``reset(options=...)`` also takes
+    explicit state parts (``{"q": ..., "theta": ...}``).
+
+    ## Episode End
+    Termination: never (a limit cycle has no goal state). Truncation: after
+    ``episode_seconds`` (default 20 s, 20,000 steps; ``info["truncation_reason"] ==
+    "time_limit"``), or when the simulation diverges (a non-finite state, a joint speed
+    above ``max_joint_velocity``; the reason in ``info``).
+
+    ## Arguments
+    The keywords of :class:`ElasticArmConfig` and :class:`~lc_envs.config.EnvConfig`, and
+    ``render_mode``, ``width``, ``height``, ``camera_name`` (``"side"``, ``"track"`` or None).
+
+    ## Version History
+    - v0: initial version.
+    """
+
     config_class = ElasticArmConfig
-    link_joints = ("q1", "q2", "q3")
+    link_joint_names = ("q1", "q2", "q3")
     rotor_joints = ("theta1", "theta2", "theta3")
     default_camera_config: ClassVar[dict] = {"distance": 2.8, "elevation": -5.0, "azimuth": 90.0,
                                              "lookat": np.array([0.0, 0.0, 0.6])}
@@ -114,6 +144,9 @@ class ElasticArmEnv(LimitCycleEnv):
     @property
     def obs_slices(self) -> dict[str, slice]:
         return dict(self._obs_slices)
+
+    def _link_joints(self, model: mujoco.MjModel) -> tuple[str, ...]:
+        return self.link_joint_names
 
     # --- plant ------------------------------------------------------------------------------
 

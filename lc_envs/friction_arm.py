@@ -1,29 +1,13 @@
-"""FrictionArm-v0: a fully actuated 6-DoF arm with joint friction, Paper F's experiment.
+"""A fully actuated arm with joint friction, Paper F's experiment (``lc_envs/FrictionArm-v0``).
 
-Plant (MuJoCo, ``assets/friction_arm.xml``, TORO-inspired): M q̈ + C q̇ + g = τ + τ_f with
-viscous and Coulomb joint friction τ_f = −f_v q̇ − f_c sgn(q̇), i.e. F(26) with
+Plant (MuJoCo, ``assets/friction_arm.xml`` by default, TORO-inspired, 6 DoF): M q̈ + C q̇ + g = τ + τ_f
+with viscous and Coulomb joint friction τ_f = −f_v q̇ − f_c sgn(q̇), i.e. F(26) with
 τ_f = Y π, Y = [diag(q̇), diag(sgn q̇)], π = −[f_v; f_c] ≤ 0.
 
-Task (Paper F Sec. IV): the constraint F(27), every joint held at q_d except the shoulder
-pitch q1 and the elbow q4, which is coupled to it, q4 − q_d,4 = c (q1 − q_d,1) with c = 5:
-a handshake-like oscillation. Energy F(14) with U = ½ k_n ‖q − q_d‖², k_n = 40 N m/rad.
-
-Choices the paper leaves open:
-
-- q_d = (0, −0.15, 0, −1.3, 0, 0) rad: upper arm hanging slightly abducted, forearm
-  pointing forward (a handshake posture; q_d,1 = 0 as in the paper);
-- default friction f_v = 0.25 N m s/rad and f_c = 0.25 N m on every joint, a level at which
-  the uncompensated controller with K_H = 5 s/rad² cannot sustain the oscillation at
-  H_d = 0.2 J while the adaptive one can (README, friction sweep);
-- ``initial_state="paper"``: displaced along the submanifold by s0 = 0.1 rad
-  (½ k_n s0² = 0.2 J), and off it by 0.05 rad in every constraint coordinate (the
-  smallest joint offset that does it, orthogonal to Z), at rest; H(0) = 0.40 J;
-- ``initial_state="random"``: 0.08 to 0.15 rad (uniform, either direction) along the
-  submanifold, so that the arm starts with ½ k_n s² ≥ 0.13 J and is not held by stiction,
-  plus Gaussian noise of std ``reset_noise_scale`` on q and q̇.
-
-Observation (float64, 13): ``q`` [0:6] rad, ``qdot`` [6:12] rad/s, ``H_d`` [12] J.
-Action: joint torques τ [N m], Box(±torque_limit) (default ±100 N m).
+The class takes any serial chain of hinge joints with one motor each (``xml_file``): its link
+joints are the MJCF's hinge joints in order, and the task couples one of them to the first
+(``coupled_joint``). The environment is documented in the form of Gymnasium's MuJoCo v5
+environments in :class:`FrictionArmEnv`.
 """
 
 from __future__ import annotations
@@ -34,18 +18,18 @@ from typing import ClassVar
 import mujoco
 import numpy as np
 
-from lc_envs.base_env import EnvConfig, LimitCycleEnv
+from lc_envs.base_env import LimitCycleEnv
+from lc_envs.config import EnvConfig
 from lc_envs.constraints import JointCoupling
 from lc_envs.nullspace import nullspace_base
 from lc_envs.potentials import QuadraticPotential
-from lc_envs.registration import FRICTION_ARM
 from lc_envs.tasks import LimitCycleTask
-from lc_envs.validation import as_scalar, as_vector
+from lc_envs.validation import as_integer, as_scalar, as_vector
 
 __all__ = ["FrictionArmConfig", "FrictionArmEnv"]
 
 DEFAULT_Q_D = (0.0, -0.15, 0.0, -1.3, 0.0, 0.0)
-ELBOW = 3  # index of q4, the joint coupled to q1
+ELBOW = 3  # index of q4, the joint coupled to q1 on the shipped arm
 PAPER_START_ALONG = 0.1  # rad along the submanifold
 PAPER_START_OFF = 0.05  # rad in every constraint coordinate
 RANDOM_START_ALONG = (0.08, 0.15)  # rad along the submanifold, either direction
@@ -53,17 +37,20 @@ RANDOM_START_ALONG = (0.08, 0.15)  # rad along the submanifold, either direction
 
 @dataclasses.dataclass
 class FrictionArmConfig(EnvConfig):
-    """Keyword arguments of FrictionArm-v0 (on top of :class:`~lc_envs.base_env.EnvConfig`).
+    """Keyword arguments of FrictionArmEnv (on top of :class:`~lc_envs.config.EnvConfig`);
+    n is the number of link joints of the MJCF file.
 
     Attributes:
-        mass_scale: factor on every link mass and inertia of the plant (one or six, > 0).
-        viscous_friction: f_v [N m s/rad], one or six values >= 0 (None: 0.25).
-        coulomb_friction: f_c [N m], one or six values >= 0 (None: 0.25).
-        q_d: desired configuration [rad], six values.
-        coupling: the factor c of q_c = c (q1 − q_d,1) on the elbow [rad/rad].
+        mass_scale: factor on every link mass and inertia of the plant (one or n, > 0).
+        viscous_friction: f_v [N m s/rad], one or n values >= 0 (None: the MJCF file's damping).
+        coulomb_friction: f_c [N m], one or n values >= 0 (None: the MJCF file's frictionloss).
+        q_d: desired configuration [rad], n values in [−π, π].
+        coupled_joint: index of the joint coupled to the first one (1 to n − 1).
+        coupling: the factor c of q_c − q_d,c = c (q1 − q_d,1) [rad/rad].
         k_n: stiffness of the virtual potential [N m/rad].
     """
 
+    xml_file: str = "friction_arm.xml"
     H_d: float | list = 0.2
     episode_seconds: float = 30.0
     torque_limit: float | list = 100.0
@@ -74,36 +61,91 @@ class FrictionArmConfig(EnvConfig):
     viscous_friction: float | list | None = None
     coulomb_friction: float | list | None = None
     q_d: list = DEFAULT_Q_D
+    coupled_joint: int = ELBOW
     coupling: float = 5.0
     k_n: float = 40.0
 
     def validate(self) -> None:
         super().validate()
-        n = 6
+        self.coupling = as_scalar(self.coupling, "coupling")
+        self.k_n = as_scalar(self.k_n, "k_n", low=0.0, low_inclusive=False)
+
+    def validate_dims(self, n: int) -> None:
+        if n < 2:
+            raise ValueError(f"xml_file: FrictionArmEnv needs a chain of at least 2 hinge joints, {self.xml_file} has {n}")
         self.mass_scale = as_vector(self.mass_scale, n, "mass_scale", low=0.0, low_inclusive=False)
         for name in ("viscous_friction", "coulomb_friction"):
             value = getattr(self, name)
             if value is not None:
                 setattr(self, name, as_vector(value, n, name, low=0.0))
         self.q_d = as_vector(self.q_d, n, "q_d", low=-np.pi, high=np.pi)
-        self.coupling = as_scalar(self.coupling, "coupling")
-        self.k_n = as_scalar(self.k_n, "k_n", low=0.0, low_inclusive=False)
+        self.coupled_joint = as_integer(self.coupled_joint, "coupled_joint", low=1, high=n - 1)
 
 
 class FrictionArmEnv(LimitCycleEnv):
-    """Paper F's friction-compensation task on a TORO-inspired arm. See the module docstring."""
+    """Paper F's friction-compensation task on a fully actuated arm.
 
-    env_id = FRICTION_ARM
-    xml_file = "friction_arm.xml"
+    ## Description
+    A serial chain of n hinge joints with a motor each and viscous and Coulomb joint friction
+    (default: the TORO-inspired 6-DoF arm, f_v = 0.25 N m s/rad and f_c = 0.25 N m on every
+    joint, a level at which the uncompensated controller with K_H = 5 s/rad² cannot sustain
+    the oscillation at H_d = 0.2 J while the adaptive one can: docs/paper-f.md). The task
+    (Paper F Sec. IV) is the constraint F(27): every joint held at q_d except the first and
+    the ``coupled_joint``, which follows it, q_c − q_d,c = c (q1 − q_d,1) with c = ``coupling``
+    (on the shipped arm: the shoulder pitch q1 and the elbow q4, c = 5, a handshake-like
+    oscillation). The energy is F(14) with U = ½ k_n ‖q − q_d‖². The default
+    q_d = (0, −0.15, 0, −1.3, 0, 0) rad has the upper arm hanging slightly abducted and the
+    forearm pointing forward (q_d,1 = 0 as in the paper).
+
+    ## Action Space
+    ``Box(-torque_limit, torque_limit, (n,), float32)``: the joint torques τ [N m] (default
+    limit 100 N m), clipped to the limit and applied in float64.
+
+    ## Observation Space
+    ``Box(-inf, inf, (2n + 1,), float64)``, named by ``obs_slices``: ``q`` [0:n] joint
+    angles [rad], ``qdot`` [n:2n] [rad/s], ``H_d`` [2n] the desired energy [J] (13 entries on
+    the shipped arm). With ``obs_noise`` the angles and speeds carry Gaussian noise; with
+    ``action_delay`` the motors apply older actions.
+
+    ## Rewards
+    r = −w_H ℓ(H̃²) − w_x ℓ(‖x‖²) − w_u ‖u‖² (:mod:`lc_envs.reward`), with H̃ = H − H_d of the
+    true state; ``info`` holds each term, the task's terms (H, H_d, H̃, x, ẋ, v) and the
+    tick's effort (:mod:`lc_envs.base_env`).
+
+    ## Starting State
+    ``initial_state="paper"``: displaced along the submanifold by 0.1 rad (½ k_n s0² = 0.2 J
+    at the default k_n) and off it by 0.05 rad in every constraint coordinate (the smallest
+    joint offset that does it, orthogonal to Z), at rest. ``"equilibrium"``: at rest at q_d.
+    ``"random"``: 0.08 to 0.15 rad (uniform, either direction) along the submanifold, so that
+    the arm starts with ½ k_n s² ≥ 0.13 J and is not held by stiction, plus Gaussian noise of
+    std ``reset_noise_scale`` on q and q̇. ``reset(options=...)`` also takes explicit state
+    parts (``{"q": ..., "qdot": ...}``).
+
+    ## Episode End
+    Termination: never (a limit cycle has no goal state). Truncation: after
+    ``episode_seconds`` (default 30 s, 30,000 steps; ``info["truncation_reason"] ==
+    "time_limit"``), or when the simulation diverges (a non-finite state, a joint speed
+    above ``max_joint_velocity``; the reason in ``info``).
+
+    ## Arguments
+    The keywords of :class:`FrictionArmConfig` and :class:`~lc_envs.config.EnvConfig`, and
+    ``render_mode``, ``width``, ``height``, ``camera_name`` (``"side"``, ``"track"`` or None;
+    an MJCF file without a ``"side"`` camera renders from the free camera by default).
+
+    ## Version History
+    - v0: initial version.
+    """
+
     config_class = FrictionArmConfig
-    link_joints = ("q1", "q2", "q3", "q4", "q5", "q6")
     default_camera_config: ClassVar[dict] = {"distance": 2.2, "elevation": -10.0, "azimuth": 125.0,
                                              "lookat": np.array([0.1, -0.2, 1.0])}
-    _obs_slices: ClassVar[dict[str, slice]] = {"q": slice(0, 6), "qdot": slice(6, 12), "H_d": slice(12, 13)}
-
     @property
     def obs_slices(self) -> dict[str, slice]:
-        return dict(self._obs_slices)
+        n = len(self.link_joints)
+        return {"q": slice(0, n), "qdot": slice(n, 2 * n), "H_d": slice(2 * n, 2 * n + 1)}
+
+    def _link_joints(self, model: mujoco.MjModel) -> tuple[str, ...]:
+        return tuple(model.joint(j).name for j in range(model.njnt) if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE)
 
     # --- plant ------------------------------------------------------------------------------
 
@@ -141,7 +183,7 @@ class FrictionArmEnv(LimitCycleEnv):
 
     def _build_task(self) -> LimitCycleTask:
         cfg = self.config
-        constraint = JointCoupling(cfg.q_d, ELBOW, cfg.coupling)
+        constraint = JointCoupling(cfg.q_d, cfg.coupled_joint, cfg.coupling)
         return LimitCycleTask(self.dynamics, constraint, QuadraticPotential(cfg.k_n, cfg.q_d), cfg.q_d,
                               cfg.schedule)
 
@@ -158,7 +200,8 @@ class FrictionArmEnv(LimitCycleEnv):
         else:
             rng, sigma = self.np_random, self.config.reset_noise_scale
             along = rng.choice([-1.0, 1.0]) * rng.uniform(*RANDOM_START_ALONG)
-            q = q_d + along * z + sigma * rng.standard_normal(6)
-            qvel[self.link_dofs] = sigma * rng.standard_normal(6)
+            n = len(q_d)
+            q = q_d + along * z + sigma * rng.standard_normal(n)
+            qvel[self.link_dofs] = sigma * rng.standard_normal(n)
         qpos[self.link_qpos] = q
         return qpos, qvel

@@ -1,34 +1,88 @@
-"""The environment ids, defined once, and their registration with Gymnasium.
+"""Plants and their registration with Gymnasium.
 
-Each plant id ``lc_envs/X-v0`` has a residual-RL id ``lc_envs/XResidual-v0``: the same plant
-with a residual action on top of its analytic controller (:mod:`baselines.residual`). The
-residual ids are registered with a string entry point, so that importing ``lc_envs`` does
-not import the controllers (the package layers: ``lc_envs`` ← ``baselines`` ← ``eval`` ←
-``train``).
+A plant is declared once, as a :class:`Plant`: its id, the environment class that simulates
+it and the keywords that make it this plant, its episode length, the controllers that apply
+to it with their default gains, the imperfection conditions it is compared under, and the
+defaults of its residual-RL environment. :func:`register_plant` registers both of its ids:
+
+- ``<namespace>/X-v0``, the plant itself;
+- ``<namespace>/XResidual-v0``, the same plant with a residual action on top of its analytic
+  controller (:mod:`baselines.residual`), registered with a string entry point so that
+  importing ``lc_envs`` does not import the controllers (the package layers: ``lc_envs`` ←
+  ``baselines`` ← ``eval`` ← ``train``).
+
+The environment classes do not know their ids: a controller finds the plant of an
+environment through the id that ``gym.make`` gives it (:func:`plant_of`). The shipped plants
+are declared in :mod:`lc_envs.plants`; a new one needs a :class:`Plant` and a call of
+:func:`register_plant`, nothing else (``tests/test_new_plant.py``).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
+from collections.abc import Mapping
+from typing import Any
 
 import gymnasium as gym
-from gymnasium.envs.registration import register, registry
+from gymnasium.envs.registration import load_env_creator, register, registry
 
-__all__ = ["ELASTIC_ARM", "FRICTION_ARM", "MAX_EPISODE_STEPS", "PLANT_IDS", "RESIDUAL_IDS", "EpisodeLengthWarning",
-           "check_episode_steps", "make_env", "plant_id", "register_envs", "residual_id"]
+__all__ = ["PLANTS", "EpisodeLengthWarning", "Plant", "make_env", "make_plant", "plant_id", "plant_of",
+           "register_plant", "residual_id"]
 
-ELASTIC_ARM = "lc_envs/ElasticArm-v0"
-FRICTION_ARM = "lc_envs/FrictionArm-v0"
-#: the plants, in the order tables and benchmarks list them
-PLANT_IDS = (ELASTIC_ARM, FRICTION_ARM)
-#: plant id -> residual id
-RESIDUAL_IDS = {pid: pid.replace("-v0", "Residual-v0") for pid in PLANT_IDS}
+_PLANT_ENTRY_POINT = "lc_envs.registration:make_plant"
+_RESIDUAL_ENTRY_POINT = "baselines.residual:make_residual_env"
 
-#: ``max_episode_steps`` of every id, the steps of an episode at the default keywords: the
-#: plants keep the papers' lengths (20 s and 30 s at 1 kHz); the residual ids, meant for
-#: learning, default to 10 s episodes with the agent acting every 10 control ticks
-MAX_EPISODE_STEPS = {ELASTIC_ARM: 20_000, FRICTION_ARM: 30_000,
-                     RESIDUAL_IDS[ELASTIC_ARM]: 1_000, RESIDUAL_IDS[FRICTION_ARM]: 1_000}
+
+@dataclasses.dataclass(frozen=True)
+class Plant:
+    """The declaration of a plant.
+
+    Attributes:
+        id: the Gymnasium id, ``"<namespace>/<Name>-v<k>"``.
+        env_class: ``"module:Class"`` of the environment (a :class:`~lc_envs.base_env.LimitCycleEnv`).
+        max_episode_steps: steps of an episode at the default keywords (``gym.make``'s
+            ``TimeLimit``; the environments also end their episodes themselves).
+        kwargs: environment keywords that make the class this plant (an MJCF file, a
+            desired configuration); ``gym.make`` keywords override them.
+        controllers: controller name -> its default gains for this plant (keywords of the
+            controller's gains class, :mod:`baselines.gains`).
+        conditions: the names of the imperfection conditions the designs are compared under
+            on this plant (:mod:`baselines.conditions`), ``"nominal"`` first.
+        residual_base: the controller the residual id puts the agent's action on.
+        residual_scale: default residual scale [N m] at |a| = 1, by where the residual acts:
+            ``"motor"`` (added to the motor torques) and ``"link"`` (added to the base's link torque).
+        residual_max_episode_steps: agent steps of a residual episode at its default keywords.
+    """
+
+    id: str
+    env_class: str
+    max_episode_steps: int
+    controllers: Mapping[str, Mapping[str, Any]]
+    conditions: tuple[str, ...] = ("nominal",)
+    kwargs: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+    residual_base: str | None = None
+    residual_scale: Mapping[str, float] = dataclasses.field(default_factory=dict)
+    residual_max_episode_steps: int = 1_000
+
+    def __post_init__(self):
+        if not isinstance(self.id, str) or "/" not in self.id or not self.id.rsplit("-v", 1)[-1].isdigit():
+            raise ValueError(f"Plant id must look like 'namespace/Name-v0', got {self.id!r}")
+        if not isinstance(self.max_episode_steps, int) or self.max_episode_steps < 1:
+            raise ValueError(f"Plant max_episode_steps must be an integer >= 1, got {self.max_episode_steps!r}")
+        if self.residual_base is not None and self.residual_base not in self.controllers:
+            raise ValueError(f"Plant residual_base {self.residual_base!r} is not among its controllers "
+                             f"({', '.join(self.controllers)})")
+
+    @property
+    def residual_id(self) -> str:
+        """The id of the residual environment on this plant."""
+        name, version = self.id.rsplit("-v", 1)
+        return f"{name}Residual-v{version}"
+
+
+#: plant id -> declaration, in the order of registration (tables and benchmarks list them so)
+PLANTS: dict[str, Plant] = {}
 
 
 class EpisodeLengthWarning(UserWarning):
@@ -40,11 +94,43 @@ class EpisodeLengthWarning(UserWarning):
     """
 
 
-_ENTRY_POINTS = {
-    ELASTIC_ARM: "lc_envs.elastic_arm:ElasticArmEnv",
-    FRICTION_ARM: "lc_envs.friction_arm:FrictionArmEnv",
-}
-_RESIDUAL_ENTRY_POINT = "baselines.residual:make_residual_env"
+def register_plant(plant: Plant) -> None:
+    """Declare a plant and register its plant and residual ids with Gymnasium (idempotent for
+    the same declaration).
+
+    Raises:
+        ValueError: for an id declared before with another declaration.
+    """
+    if not isinstance(plant, Plant):
+        raise TypeError(f"register_plant takes a Plant, got {plant!r}")
+    known = PLANTS.get(plant.id)
+    if known is not None and known != plant:
+        raise ValueError(f"plant {plant.id!r} is already declared differently")
+    PLANTS[plant.id] = plant
+    if plant.id not in registry:
+        register(id=plant.id, entry_point=_PLANT_ENTRY_POINT, kwargs={"plant_id": plant.id},
+                 max_episode_steps=plant.max_episode_steps)
+    if plant.residual_base is not None and plant.residual_id not in registry:
+        register(id=plant.residual_id, entry_point=_RESIDUAL_ENTRY_POINT, kwargs={"plant_id": plant.id},
+                 max_episode_steps=plant.residual_max_episode_steps)
+
+
+def make_plant(plant_id: str, **kwargs: Any) -> gym.Env:
+    """The registered entry point of a plant id: its environment class with the declared
+    keywords updated by ``kwargs``; warns (:class:`EpisodeLengthWarning`) when the keywords
+    give longer episodes than the id's ``max_episode_steps``."""
+    plant = PLANTS[plant_id]
+    env = load_env_creator(plant.env_class)(**{**plant.kwargs, **kwargs})
+    check_episode_steps(plant_id, env.episode_steps, plant.max_episode_steps)
+    return env
+
+
+def check_episode_steps(env_id: str, steps: int, registered: int) -> None:
+    """Warn (:class:`EpisodeLengthWarning`) if ``steps`` exceeds ``registered``."""
+    if steps > registered:
+        warnings.warn(EpisodeLengthWarning(
+            f"{env_id}: these keywords give episodes of {steps} steps, but gym.make's TimeLimit ends them after "
+            f"max_episode_steps = {registered}; pass max_episode_steps={steps} (or -1) to gym.make"), stacklevel=4)
 
 
 def residual_id(env_id: str) -> str:
@@ -53,11 +139,13 @@ def residual_id(env_id: str) -> str:
     Raises:
         ValueError: for an id that is neither.
     """
-    if env_id in RESIDUAL_IDS.values():
-        return env_id
-    if env_id not in RESIDUAL_IDS:
-        raise ValueError(f"no residual environment for {env_id!r}; plants: {', '.join(PLANT_IDS)}")
-    return RESIDUAL_IDS[env_id]
+    try:
+        plant = PLANTS[plant_id(env_id)]
+    except ValueError:
+        raise ValueError(f"no residual environment for {env_id!r}; plants: {', '.join(PLANTS)}") from None
+    if plant.residual_base is None:
+        raise ValueError(f"{plant.id} declares no residual environment (residual_base)")
+    return plant.residual_id
 
 
 def plant_id(env_id: str) -> str:
@@ -66,33 +154,25 @@ def plant_id(env_id: str) -> str:
     Raises:
         ValueError: for an id that is neither.
     """
-    for pid, rid in RESIDUAL_IDS.items():
-        if env_id in (pid, rid):
-            return pid
-    raise ValueError(f"{env_id!r} is not an lc_envs environment; plants: {', '.join(PLANT_IDS)}, "
-                     f"residual: {', '.join(RESIDUAL_IDS.values())}")
+    for plant in PLANTS.values():
+        if env_id in (plant.id, plant.residual_id):
+            return plant.id
+    raise ValueError(f"{env_id!r} is not an lc_envs environment; plants: {', '.join(PLANTS)}")
 
 
-def register_envs() -> None:
-    """Register every id (idempotent)."""
-    for pid, entry_point in _ENTRY_POINTS.items():
-        # the environments end their episodes themselves (keyword episode_seconds); the
-        # TimeLimit of max_episode_steps agrees with that at the default keywords
-        if pid not in registry:
-            register(id=pid, entry_point=entry_point, max_episode_steps=MAX_EPISODE_STEPS[pid])
-        rid = RESIDUAL_IDS[pid]
-        if rid not in registry:
-            register(id=rid, entry_point=_RESIDUAL_ENTRY_POINT, kwargs={"plant_id": pid},
-                     max_episode_steps=MAX_EPISODE_STEPS[rid])
+def plant_of(env: gym.Env) -> Plant:
+    """The declaration of the plant an environment (wrapped or not, plant or residual)
+    simulates, from the id ``gym.make`` gave it.
 
-
-def check_episode_steps(env_id: str, steps: int) -> None:
-    """Warn (:class:`EpisodeLengthWarning`) if ``steps`` exceeds the id's ``max_episode_steps``."""
-    registered = MAX_EPISODE_STEPS[env_id]
-    if steps > registered:
-        warnings.warn(EpisodeLengthWarning(
-            f"{env_id}: these keywords give episodes of {steps} steps, but gym.make's TimeLimit ends them after "
-            f"max_episode_steps = {registered}; pass max_episode_steps={steps} (or -1) to gym.make"), stacklevel=3)
+    Raises:
+        TypeError: for an environment not made by ``gym.make`` from a declared id.
+    """
+    spec = getattr(getattr(env, "unwrapped", None), "spec", None)
+    try:
+        return PLANTS[plant_id(spec.id)]
+    except (AttributeError, ValueError):
+        raise TypeError(f"needs an lc_envs environment made by gym.make from a declared plant id "
+                        f"({', '.join(PLANTS)}), got {env!r}") from None
 
 
 def make_env(env_id: str, **kwargs) -> gym.Env:

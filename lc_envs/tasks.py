@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import functools
 import hashlib
+from typing import Any
 
 import numpy as np
 
@@ -100,6 +101,12 @@ class LimitCycleTask:
         """(H [J], x, ẋ, v [rad/s]) at (q, q̇), from one evaluation of M and the kinematics."""
         kinetic, x, xdot, v = self.nullspace.velocities(q, qdot)
         return energy(kinetic, self.potential.value(q), self.U_min), x, xdot, v
+
+    def info(self, q: np.ndarray, qdot: np.ndarray, h_d: float) -> dict[str, Any]:
+        """The task's terms at (q, q̇) and H_d [J]: ``H``, ``H_d``, ``H_tilde`` = H − H_d [J],
+        ``x``, ``xdot`` and ``v`` [rad/s] (what the environments' ``info`` reports of the task)."""
+        h, x, xdot, v = self.terms(q, qdot)
+        return {"H": h, "H_d": h_d, "H_tilde": h - h_d, "x": x, "xdot": xdot, "v": v}
 
     def reference_orbit(self, H_d: float) -> ReferenceOrbit:
         """The desired orbit L_d at energy H_d [J] (:mod:`lc_envs.orbit`), integrated once per

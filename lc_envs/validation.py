@@ -40,10 +40,12 @@ def as_scalar(value: Any, name: str, *, low: float | None = None, high: float | 
     return out
 
 
-def as_integer(value: Any, name: str, *, low: int) -> int:
-    """An integer ≥ low (a float with an integer value is accepted, a boolean is not)."""
-    if not _is_number(value) or not float(value).is_integer() or value < low:
-        raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+def as_integer(value: Any, name: str, *, low: int, high: int | None = None) -> int:
+    """An integer in [low, high] (a float with an integer value is accepted, a boolean is not)."""
+    if (not _is_number(value) or not float(value).is_integer() or value < low
+            or (high is not None and value > high)):
+        bound = f">= {low}" if high is None else f"in [{low}, {high}]"
+        raise ValueError(f"{name} must be an integer {bound}, got {value!r}")
     return int(value)
 
 

@@ -18,7 +18,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from baselines import make_controller
-from baselines.residual import ResidualAction, TaskFeatures, ZeroResidual
+from baselines.residual import ResidualEnv, ZeroResidual
 from eval import cli as lc_eval
 from eval.trajectory import rollout
 from train import cli as lc_train
@@ -186,7 +186,7 @@ def test_a_controller_meets_the_environment_it_was_built_for():
     with pytest.raises(ValueError, match="built for lc_envs/FrictionArm-v0, not for lc_envs/ElasticArm-v0"):
         rollout(gym.make(E, episode_seconds=0.01), friction, 0)
     with pytest.raises(ValueError, match="built for"):
-        ResidualAction(gym.make(E), friction, 1.0)
+        ResidualEnv(gym.make(E), friction, 1.0)
 
 
 # --- wrappers ---------------------------------------------------------------------------------
@@ -214,9 +214,11 @@ def test_wrapper_arguments_and_actions():
     with pytest.raises(ValueError, match="zero-residual acts in a residual environment"):
         ZeroResidual(plant)
     with pytest.raises(ValueError, match="mode"):
-        ResidualAction(plant, "friction-lc", 1.0, mode="joint")
+        ResidualEnv(plant, "friction-lc", 1.0, mode="joint")
     with pytest.raises(ValueError, match="base_state"):
-        TaskFeatures(plant, base_state=True)
+        ResidualEnv(plant, "none", 1.0, base_state=True)
+    with pytest.raises(ValueError, match="target_scale"):
+        ResidualEnv(plant, "friction-lc", 1.0, mode="link_target", mode_kwargs={"target_scale": 2.0})
     env = gym.make("lc_envs/FrictionArmResidual-v0")
     env.reset(seed=0)
     with pytest.raises(ValueError, match="shape"):

@@ -16,7 +16,7 @@ from eval.records import read_episodes
 from eval.report import finish_run
 from eval.runner import RunOptions, case_env, make_policy, run_cases
 from eval.scenarios import Case, Scenario, get_scenario
-from lc_envs.registration import ELASTIC_ARM, FRICTION_ARM
+from lc_envs.plants import ELASTIC_ARM, FRICTION_ARM
 
 E, F = ELASTIC_ARM, FRICTION_ARM
 

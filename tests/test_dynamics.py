@@ -44,7 +44,7 @@ def test_coriolis_matrix_satisfies_mdot_identity(env, rng):
 
 
 def test_end_effector_jacobian_matches_mujoco(env, rng):
-    site_name = "ee" if env.env_id.startswith("lc_envs/Elastic") else "palm"
+    site_name = "ee" if env.spec.id.startswith("lc_envs/Elastic") else "palm"
     site = env.model.site(site_name).id
     frame = env.dynamics.frame_id(site_name)
     dofs = env.link_dofs

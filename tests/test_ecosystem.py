@@ -14,11 +14,14 @@ from gymnasium.wrappers import RecordVideo
 
 import lc_envs  # noqa: F401
 from baselines import make_controller
-from lc_envs.base_env import RENDER_FPS
-from lc_envs.registration import MAX_EPISODE_STEPS, PLANT_IDS, RESIDUAL_IDS, EpisodeLengthWarning
+from lc_envs.plants import PLANT_IDS, SHIPPED_PLANTS
+from lc_envs.registration import EpisodeLengthWarning
+from lc_envs.rendering import RENDER_FPS
 
 ROOT = Path(__file__).resolve().parents[1]
-ALL_IDS = [*PLANT_IDS, *RESIDUAL_IDS.values()]
+MAX_EPISODE_STEPS = {p.id: p.max_episode_steps for p in SHIPPED_PLANTS}
+MAX_EPISODE_STEPS.update({p.residual_id: p.residual_max_episode_steps for p in SHIPPED_PLANTS})
+ALL_IDS = list(MAX_EPISODE_STEPS)
 ANALYTIC = {"lc_envs/ElasticArm-v0": "elastic-lc", "lc_envs/FrictionArm-v0": "friction-lc"}
 
 

@@ -179,7 +179,7 @@ def test_energy_schedule_in_observation():
 def test_joint_impulse_changes_velocity_by_minv_p(env):
     n = len(env.link_dofs)
     impulse = np.linspace(0.2, 0.5, n)
-    pushed = gym.make(env.env_id, pushes=[{"time": 0.0, "joint_impulse": impulse.tolist()}]).unwrapped
+    pushed = gym.make(env.spec.id, pushes=[{"time": 0.0, "joint_impulse": impulse.tolist()}]).unwrapped
     pushed.reset(seed=0, options={"initial_state": "equilibrium"})
     q, _ = pushed.link_state()
     pushed.pushes.apply_due(pushed.model, pushed.data)

@@ -15,8 +15,8 @@ import pytest
 
 import lc_envs  # noqa: F401
 from baselines import make_controller
-from baselines.residual import MODES, TaskFeatures
-from lc_envs.base_env import LimitCycleEnv
+from baselines.residual import ResidualEnv
+from baselines.residual_modes import MODES
 
 #: the plant's exact task quantities in ``info``
 TASK_KEYS = ("H", "H_tilde", "x", "xdot", "v")
@@ -37,16 +37,13 @@ class _Blind(gym.Wrapper):
         return obs, reward, terminated, truncated, self._blind(info)
 
 
-def _residual_env(rid: str, blind: bool, **kwargs) -> gym.Env:
-    """The residual id's stack with the plant's info optionally blinded just above the plant."""
-    env = gym.make(rid, action_repeat=2, **kwargs)
-    if blind:
-        # the plant is the innermost wrapper's env: blind what it reports upwards
-        inner = env
-        while not isinstance(inner.env, LimitCycleEnv):
-            inner = inner.env
-        inner.env = _Blind(inner.env)
-    return env
+def _residual_env(rid: str, blind: bool, env_class: type[ResidualEnv] = ResidualEnv, **kwargs) -> gym.Env:
+    """The residual id's environment, rebuilt on its plant with the plant's info optionally
+    blinded (what the residual environment receives from the plant)."""
+    made = gym.make(rid, action_repeat=2, **kwargs).unwrapped
+    plant = _Blind(made.plant) if blind else made.plant
+    options = {k: kwargs[k] for k in ("base_kwargs", "base_state") if k in kwargs}
+    return env_class(plant, kwargs.get("base", made.base), made.scale, mode=made.mode, action_repeat=2, **options)
 
 
 def _run_residual(env: gym.Env, steps: int = 60):
@@ -106,20 +103,18 @@ def test_adapting_controllers_act_from_the_measured_state_alone(env_id, controll
 
 
 def test_a_feature_that_reads_info_fails_the_contract():
-    """The control: TaskFeatures with H̃ taken from the plant's info is caught by the same check."""
+    """The control: a residual environment with H̃ taken from the plant's info is caught by the same check."""
 
-    class Leaking(TaskFeatures):
+    class Leaking(ResidualEnv):
         def step(self, action):
             obs, reward, terminated, truncated, info = super().step(action)
-            obs = obs.copy()
             obs[self.obs_slices["H_tilde"]] = info["H_tilde"]
             return obs, reward, terminated, truncated, info
 
     def run(blind: bool):
-        env = _residual_env("lc_envs/FrictionArmResidual-v0", blind, mode="torque", episode_seconds=0.5)
-        while not isinstance(env, TaskFeatures):
-            env = env.env
-        return _run_residual(Leaking(env.env), steps=20)
+        env = _residual_env("lc_envs/FrictionArmResidual-v0", blind, Leaking, mode="torque", base="friction-lc",
+                            episode_seconds=0.5)
+        return _run_residual(env, steps=20)
 
     seeing, blind = run(False), run(True)
     assert not np.array_equal(seeing[0], blind[0], equal_nan=True)

@@ -1,4 +1,4 @@
-"""Residual-action wrappers, lc-train and learned policies in lc-eval."""
+"""Residual environments, lc-train and learned policies in lc-eval."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import lc_envs  # noqa: F401
 from baselines import make_controller
-from baselines.residual import RESIDUAL_BASES, ResidualAction, TaskFeatures
+from lc_envs.registration import PLANTS
 
 RESIDUAL_IDS = ["lc_envs/ElasticArmResidual-v0", "lc_envs/FrictionArmResidual-v0"]
 
@@ -24,7 +24,8 @@ def _states(env, policy_action, steps):
     out = []
     for _ in range(steps):
         obs, *_ = env.step(policy_action())
-        out.append(np.concatenate([env.unwrapped.data.qpos, env.unwrapped.data.qvel, env.unwrapped.data.ctrl]))
+        d = env.unwrapped.plant.data
+        out.append(np.concatenate([d.qpos, d.qvel, d.ctrl]))
     return np.array(out)
 
 
@@ -38,7 +39,7 @@ def test_zero_residual_reproduces_the_base_bit_for_bit(rid, mode):
     with_residual = _states(residual, lambda: zero, 200)
     plant = gym.make(plant_id, initial_state="random")
     obs, _ = plant.reset(seed=5)
-    ctrl = make_controller(RESIDUAL_BASES[plant_id]["base"], plant)
+    ctrl = make_controller(PLANTS[plant_id].residual_base, plant)
     ctrl.reset(obs)
     holder = {"obs": obs}
 
@@ -56,18 +57,30 @@ def test_zero_residual_reproduces_the_base_bit_for_bit(rid, mode):
 @pytest.mark.parametrize("rid", RESIDUAL_IDS)
 @pytest.mark.filterwarnings("ignore:.*different from the unwrapped version.*:UserWarning")
 def test_residual_envs_pass_both_checkers(rid):
-    """The wrapped environment itself is checked (the plants are checked in test_envs)."""
+    """The residual environment is an environment of its own: ``env.unwrapped`` is what the
+    agent sees, and both checkers check it (the plants are checked in test_envs)."""
     env = gym.make(rid)
     check_env(env, skip_render_check=True)
-    sb3_check_env(env)
-    assert env.action_space.dtype == np.float32 and np.all(env.action_space.high == 1.0)
+    check_env(env.unwrapped, skip_render_check=True)
+    sb3_check_env(env.unwrapped)
+    assert env.unwrapped.observation_space == env.observation_space
+    assert env.unwrapped.action_space.dtype == np.float32 and np.all(env.unwrapped.action_space.high == 1.0)
+    assert env.unwrapped.observation_space.shape[0] > env.unwrapped.plant.observation_space.shape[0]
+
+
+def test_the_friction_residual_id_unwraps_to_what_the_agent_sees():
+    unwrapped = gym.make("lc_envs/FrictionArmResidual-v0").unwrapped
+    assert unwrapped.observation_space.shape == (26,)
+    assert unwrapped.action_space == gym.spaces.Box(-1.0, 1.0, (6,), np.float32)
+    assert unwrapped.plant.observation_space.shape == (13,) and unwrapped.base.name == "friction-lc"
+    assert unwrapped.obs_slices["H_tilde_base"] == slice(25, 26)  # after H̃, x (5), ẋ (5), v
 
 
 def test_nullspace_residual_acts_along_the_submanifold_only():
     env = gym.make("lc_envs/FrictionArmResidual-v0", mode="nullspace", scale=3.0)
     obs, _ = env.reset(seed=0)
-    inner = env.get_wrapper_attr("residual_torque")
-    plant = env.unwrapped
+    inner = env.unwrapped.mode.torque
+    plant = env.unwrapped.plant
     u_res = inner(np.array([0.5]), obs)
     q = obs[plant.obs_slices["q"]]
     dec = plant.task.nullspace.evaluate(q, np.zeros(6), gamma=False)
@@ -89,7 +102,7 @@ def test_action_repeat_holds_the_residual_and_sums_rewards():
         total += r
     assert r5 == pytest.approx(total, rel=1e-12)
     assert info5["time"] == pytest.approx(0.005)
-    np.testing.assert_array_equal(repeated.unwrapped.data.qpos, single.unwrapped.data.qpos)
+    np.testing.assert_array_equal(repeated.unwrapped.plant.data.qpos, single.unwrapped.plant.data.qpos)
     np.testing.assert_allclose(info5["residual_torque"], 0.3 * 2.0, rtol=1e-6)
     assert "base_torque" in info5
 
@@ -142,11 +155,11 @@ def test_link_residual_passes_through_the_elastic_torque_loop():
         env.reset(seed=0)
         for _ in range(400):  # 0.4 s: the loop's poles (−32 ± 24j 1/s) have settled
             env.step((r / 2.0).astype(np.float32))
-        base = env.get_wrapper_attr("base")
+        base = env.unwrapped.base
         # τ̃ = τ_s − τ_des of the base's last tick (τ_des with r in link mode, without in torque mode)
         tau_tilde = base.diagnostics()["tau_tilde"]
         arrived[mode] = tau_tilde if mode == "torque" else r + tau_tilde
-    plant = env.unwrapped
+    plant = env.unwrapped.plant
     gains = base.gains
     np.testing.assert_allclose(arrived["link"], r, atol=0.05 * 2.0)
     np.testing.assert_allclose(arrived["torque"], plant.stiffness * r / (plant.motor_inertia * gains.K_tau), atol=0.05)
@@ -183,10 +196,10 @@ def test_push_acts_only_below_the_cycle_as_the_base_measures_it():
     rng = np.random.default_rng(0)
     on_cycle = _states(env, lambda: rng.uniform(-1, 1, 1).astype(np.float32), 2000)
     assert np.array_equal(on_cycle, _states(base, lambda: np.zeros(1, dtype=np.float32), 2000))
-    residual = env.get_wrapper_attr("residual_torque")
-    ctrl = env.get_wrapper_attr("base")
-    obs = env.get_wrapper_attr("_obs").copy()
-    plant = env.unwrapped
+    residual = env.unwrapped.mode.torque
+    ctrl = env.unwrapped.base
+    obs = env.unwrapped._obs.copy()  # the plant's last observation
+    plant = env.unwrapped.plant
     n_row = plant.task.nullspace.projector(obs[plant.obs_slices["q"]])
     h_base = ctrl.energy_estimate(obs)
     for energy, gate in ((0.95, 0.0), (0.8, 0.5), (0.7, 1.0), (0.0, 1.0)):
@@ -211,7 +224,7 @@ def test_push_restarts_an_arm_that_friction_has_stopped():
             a = (1.0 if v >= 0.0 else -1.0) if push else 0.0
             obs, _, _, _, info = env.step(np.array([a], dtype=np.float32))
             h.append(info["H_tilde"])
-        results[push] = float(np.sqrt(np.mean(np.square(h[-200:])))), env.get_wrapper_attr("base").adaptation.link_scale
+        results[push] = float(np.sqrt(np.mean(np.square(h[-200:])))), env.unwrapped.base.adaptation.link_scale
     assert results[False][0] > 0.1
     assert results[True][0] < 0.01
     np.testing.assert_allclose(results[True][1][3:], 1 / 1.2, atol=0.05)  # the links the cycle moves
@@ -222,34 +235,14 @@ def test_base_randomization_is_seeded_and_rebuilds_the_base():
     drawn = [env.reset(seed=s)[1]["base_kwargs"]["model_mass_scale"] for s in (3, 4, 3)]
     assert drawn[0] == drawn[2] != drawn[1] and all(0.9 <= s <= 1.1 for s in drawn)
     env.reset(seed=3)
-    assert np.all(env.get_wrapper_attr("base").gains.model_mass_scale == drawn[0])
-
-
-def test_wrapper_validation():
-    plant = gym.make("lc_envs/FrictionArm-v0")
-    with pytest.raises(ValueError, match="mode"):
-        ResidualAction(plant, "friction-lc", 1.0, mode="joint")
-    with pytest.raises(ValueError, match="action_repeat"):
-        ResidualAction(plant, "friction-lc", 1.0, action_repeat=0)
-    with pytest.raises(ValueError, match="scale"):
-        ResidualAction(plant, "friction-lc", -1.0)
-    with pytest.raises(ValueError, match="base_state"):
-        TaskFeatures(plant, base_state=True)
-    env = gym.make("lc_envs/FrictionArmResidual-v0")
-    env.reset(seed=0)
-    with pytest.raises(ValueError, match="shape"):
-        env.step(np.zeros(3))
-    with pytest.raises(ValueError, match="NaN"):
-        env.step(np.full(6, np.nan))
-    with pytest.raises(TypeError, match="unknown keyword"):
-        gym.make("lc_envs/FrictionArmResidual-v0", bogus=1)
+    assert np.all(env.unwrapped.base.gains.model_mass_scale == drawn[0])
 
 
 def test_no_base_commands_the_torques():
     env = gym.make("lc_envs/FrictionArmResidual-v0", base="none")
     env.reset(seed=0)
     env.step(np.full(6, 0.5, dtype=np.float32))
-    np.testing.assert_allclose(env.unwrapped.data.ctrl, 0.5 * 100.0)
+    np.testing.assert_allclose(env.unwrapped.plant.data.ctrl, 0.5 * 100.0)
 
 
 def test_tiny_training_run_through_the_cli_then_lc_eval(tmp_path):
@@ -308,6 +301,11 @@ def test_effort_metrics_count_every_tick_the_residual_holds():
     from eval.trajectory import rollout
 
     class Zero:
+        name = "zero"
+
+        def check_env(self, env):
+            pass
+
         def reset(self, obs):
             pass
 

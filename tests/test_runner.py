@@ -171,6 +171,10 @@ def test_a_controller_without_a_constrained_minimum_ends_the_episode_as_diverged
     class FailsAtTick:
         def __init__(self, base, tick):
             self.base, self.tick, self.calls = base, tick, 0
+            self.name = base.name
+
+        def check_env(self, env):
+            self.base.check_env(env)
 
         def reset(self, obs):
             self.base.reset(obs)

@@ -87,7 +87,7 @@ class OrbitEvalCallback(BaseCallback):
         self._last = self.num_timesteps
         if self._env is None:
             self._env = self.make_env()
-        env, task = self._env, self._env.unwrapped.task
+        env, task = self._env, self._env.unwrapped.plant.task
         policy = SB3Policy(self.model, self.normalizer)
         rows = []
         for k in range(self.n_episodes):

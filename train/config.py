@@ -14,8 +14,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from baselines.learned import ALGORITHMS
-from baselines.residual import RESIDUAL_BASES
-from lc_envs.registration import plant_id, residual_id
+from lc_envs.registration import PLANTS, plant_id, residual_id
 
 __all__ = ["DEFAULT_HYPERPARAMS", "EVAL_SEED_OFFSET", "RUN_KEYS", "TrainConfig"]
 
@@ -79,7 +78,7 @@ class TrainConfig:
     @property
     def base(self) -> str:
         """The base controller's name (``none`` when learning from scratch)."""
-        return str(self.env_kwargs.get("base", RESIDUAL_BASES[plant_id(self.env_id)]["base"]))
+        return str(self.env_kwargs.get("base", PLANTS[plant_id(self.env_id)].residual_base))
 
     @property
     def sb3_kwargs(self) -> dict[str, Any]:

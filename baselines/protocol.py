@@ -1,0 +1,62 @@
+"""The policy protocol: what the rollouts, the runner and the Floquet estimate call.
+
+Analytic controllers (:class:`~baselines.policy.AnalyticController`), trained policies
+(:class:`~baselines.learned.SB3Policy`) and the zero residual
+(:class:`~baselines.residual.ZeroResidual`) all satisfy :class:`Policy`; :func:`make_policy`
+builds any of them by name.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Protocol, runtime_checkable
+
+import gymnasium as gym
+import numpy as np
+
+__all__ = ["Policy", "make_policy", "policy_names"]
+
+
+@runtime_checkable
+class Policy(Protocol):
+    """A policy with an internal state, acting on one observation at a time."""
+
+    #: the name records and tables use
+    name: str
+
+    def check_env(self, env: gym.Env) -> None:
+        """Raise ValueError if ``env`` is not an environment the policy acts in."""
+
+    def reset(self, obs: np.ndarray) -> None:
+        """Start an episode at its first observation."""
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        """The action for one observation (one control tick or agent step)."""
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """A copy of the internal state (to restore it later, e.g. for return maps)."""
+
+    def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
+        """Restore an internal state from :meth:`state_dict`."""
+
+
+def policy_names(env_id: str | None = None) -> list[str]:
+    """The names :func:`make_policy` accepts (those for ``env_id`` if given): the registry's
+    controllers and ``"zero-residual"``."""
+    from baselines.registry import controller_names
+    from baselines.residual import ZeroResidual
+
+    return [*controller_names(env_id), ZeroResidual.name]
+
+
+def make_policy(name: str, env: gym.Env, **kwargs: Any) -> Policy:
+    """The policy of a name for ``env``: ``"zero-residual"`` (the base of a residual
+    environment alone, no options) or a registry controller with its options
+    (:func:`baselines.make_controller`, ``"<controller>+adaptation"`` included)."""
+    from baselines.registry import make_controller
+    from baselines.residual import ZeroResidual
+
+    if name == ZeroResidual.name:
+        if kwargs:
+            raise ValueError(f"{name} takes no options, got {', '.join(kwargs)}")
+        return ZeroResidual(env)
+    return make_controller(name, env, **kwargs)

@@ -1,0 +1,85 @@
+"""The shipped plants, declared once (:class:`~lc_envs.registration.Plant`).
+
+- ``lc_envs/ElasticArm-v0``: Paper E's 3-link elastic-joint arm (:mod:`lc_envs.elastic_arm`);
+- ``lc_envs/FrictionArm-v0``: Paper F's 6-DoF arm with joint friction (:mod:`lc_envs.friction_arm`).
+
+Each declaration holds the papers' gains of the controllers that apply (keywords of the
+gains classes of :mod:`baselines.gains`):
+
+FrictionArm-v0, Paper F Table I ("gains used for one arm"): the table lists six entries per
+arm for D_s and K_s, one per joint; the constraint F(27) has five coordinates, x_i for
+joints i = 2..6 (joint 1 is the free one), so coordinate x_i takes the entry of joint i and
+the first entry is dropped:
+
+    D_s = diag(60, 50, 66, 51, 51) 1/s,   K_s = diag(2.5, 2, 1.5, 1, 1) N m s/rad,
+    κ = 30 1/s,  Q_s = 0.07 1/s,  P = diag(10·I₆, 1·I₆) (viscous, Coulomb),  K_H = 5 s/rad².
+
+The rigid controller of Paper F's ref. [5] (``rigid-lc``) has a PD on x instead of the sliding
+PID; its defaults are the sliding PID's proportional action without the integral:
+f_x = −K_s (ẋ + D_s x), i.e. K_x = K_s D_s, D_x = K_s. On this arm a link-scale error costs
+less energy than on ElasticArm (Paper F's potential holds no mass), and the model must move
+before friction stops the arm: the model adaptation's threshold is 0.03 here
+(:mod:`baselines.adaptation`).
+
+ElasticArm-v0, Paper E Table II: K_x = diag(400 N/m, 400 N m/rad), D_x = diag(36 N s/m,
+36 N m s/rad), K_τ = 1600 1/s², D_τ = 64 1/s, K_η = 100 N m/rad, D_η = 16 N m s/rad,
+K_H = 0.3 1/J (the table prints s²/(kg m²)).
+
+The cascaded design of Paper E Sec. V uses the rigid law with Table II's K_x, D_x and the
+torque-loop gains of Fig. 9 (K_τ = 1e4 1/s², D_τ = 160 1/s; the high-gain case 1e8, 16³).
+The paper gives no K_H for it; K_H = 5 s/rad² makes the ideal (perfectly tracked) cascade
+reach H_d about as fast as ``elastic-lc`` from the paper start (docs/paper-e.md). Feedforward
+``none`` (a PD on the torque error, no derivatives of τ_des) is the variant that the paper's
+argument about Fig. 9 implies.
+
+The episode lengths are the papers' (20 s and 30 s at 1 kHz); the residual ids, meant for
+learning, default to 10 s episodes with the agent acting every 10 control ticks (1000 agent
+steps).
+"""
+
+from __future__ import annotations
+
+from lc_envs.registration import Plant
+
+__all__ = ["ELASTIC_ARM", "ELASTIC_ARM_PLANT", "FRICTION_ARM", "FRICTION_ARM_PLANT", "PLANT_IDS", "SHIPPED_PLANTS"]
+
+_D_S = (60.0, 50.0, 66.0, 51.0, 51.0)
+_K_S = (2.5, 2.0, 1.5, 1.0, 1.0)
+
+ELASTIC_ARM_PLANT = Plant(
+    id="lc_envs/ElasticArm-v0",
+    env_class="lc_envs.elastic_arm:ElasticArmEnv",
+    max_episode_steps=20_000,
+    controllers={
+        "elastic-lc": {"K_x": [400.0, 400.0], "D_x": [36.0, 36.0], "K_tau": 1600.0, "D_tau": 64.0, "K_eta": 100.0,
+                       "D_eta": 16.0, "K_H": 0.3, "alpha": 0.0},
+        "cascaded": {"K_x": [400.0, 400.0], "D_x": [36.0, 36.0], "K_H": 5.0, "K_tau": 1e4, "D_tau": 160.0,
+                     "feedforward": "none"},
+    },
+    conditions=("nominal", "model-mass-10%", "model-mass+10%", "model-mass+25%", "model-payload", "delay-3",
+                "obs-noise"),
+    residual_base="elastic-lc",
+    residual_scale={"motor": 20.0, "link": 5.0},
+)
+
+FRICTION_ARM_PLANT = Plant(
+    id="lc_envs/FrictionArm-v0",
+    env_class="lc_envs.friction_arm:FrictionArmEnv",
+    max_episode_steps=30_000,
+    controllers={
+        "friction-lc": {"K_H": 5.0, "kappa": 30.0, "Q_s": 0.07, "D_s": _D_S, "K_s": _K_S,
+                        "P": [10.0] * 6 + [1.0] * 6, "adaptation_threshold": 0.03},
+        "rigid-lc": {"K_H": 5.0, "K_x": [k * d for k, d in zip(_K_S, _D_S, strict=True)], "D_x": _K_S,
+                     "adaptation_threshold": 0.03},
+    },
+    conditions=("nominal", "model-mass+20%", "model-mass+35%", "model-forearm-30%", "delay-3", "obs-noise",
+                "friction-x2", "low-energy"),
+    residual_base="friction-lc",
+    residual_scale={"motor": 2.0, "link": 2.0},
+)
+
+#: the plants ``import lc_envs`` registers, in the order tables and benchmarks list them
+SHIPPED_PLANTS = (ELASTIC_ARM_PLANT, FRICTION_ARM_PLANT)
+ELASTIC_ARM, FRICTION_ARM = ELASTIC_ARM_PLANT.id, FRICTION_ARM_PLANT.id
+#: the ids of the shipped plants
+PLANT_IDS = tuple(p.id for p in SHIPPED_PLANTS)
