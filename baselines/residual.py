@@ -34,6 +34,13 @@ with their own models: nothing of the plant's ``info``. The exact plant quantiti
 :func:`make_residual_env` is the entry point of the registered residual ids
 (``lc_envs/ElasticArmResidual-v0``, ``lc_envs/FrictionArmResidual-v0``: each plant with the
 base its declaration names). :class:`ZeroResidual` is the policy a ≡ 0 (the base alone).
+
+>>> import gymnasium as gym, lc_envs
+>>> env = gym.make("lc_envs/FrictionArmResidual-v0", mode="push")
+>>> env.unwrapped.observation_space.shape, env.unwrapped.action_space.shape
+((26,), (1,))
+>>> env.unwrapped.plant.observation_space.shape, env.unwrapped.base.name
+((13,), 'friction-lc')
 """
 
 from __future__ import annotations

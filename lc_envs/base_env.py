@@ -46,8 +46,9 @@ from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
 from lc_envs import HAS_DISPLAY
 from lc_envs.actuation import ActuationDelay
 from lc_envs.config import INITIAL_STATES, EnvConfig
+from lc_envs.divergence import DivergenceCheck
 from lc_envs.dynamics import RigidBodyModel
-from lc_envs.mujoco_compat import divergence_warning
+from lc_envs.observation import ObservationLayout, as_slice
 from lc_envs.pushes import PushSchedule
 from lc_envs.rendering import PACED_MODES, RENDER_FPS, FramePacer, resolve_camera
 from lc_envs.reward import LimitCycleReward
@@ -97,7 +98,7 @@ class LimitCycleEnv(MujocoEnv):
 
         self.link_dofs = np.array([self.model.joint(j).dofadr[0] for j in self.link_joints])
         self.link_qpos = np.array([self.model.joint(j).qposadr[0] for j in self.link_joints])
-        self._q_index, self._qdot_index = _as_slice(self.link_qpos), _as_slice(self.link_dofs)
+        self._q_index, self._qdot_index = as_slice(self.link_qpos), as_slice(self.link_dofs)
         self.dynamics = RigidBodyModel(self.xml_path, self.model)
         self.task: LimitCycleTask = self._build_task()
         cfg = self.config
@@ -109,24 +110,20 @@ class LimitCycleEnv(MujocoEnv):
                 warnings.warn(f"pushes: the push at t = {push.time:g} s comes at or after episode_seconds = "
                               f"{self.config.episode_seconds:g} s and is never applied", stacklevel=2)
 
-        self._obs_index = self._observation_index()
-        n_obs = len(self._obs_index)
-        self._obs_identity = bool(np.array_equal(self._obs_index, np.arange(n_obs)))
-        h_d = self.obs_slices["H_d"]
-        self._state_index = np.delete(self._obs_index, np.arange(n_obs)[h_d])
-        self._motor_index = _as_slice(self._motor_dofs())
+        self._layout = ObservationLayout(self.obs_slices, self._state_address, self.model.nq, self.model.nv)
+        n_obs = self._layout.size
+        self._motor_index = as_slice(self._motor_dofs())
         # views into MuJoCo's state (its buffers live as long as the data): no copies per step
         self._qpos, self._qvel, self._ctrl = self.data.qpos, self.data.qvel, self.data.ctrl
         # step ends the episode at t >= episode_seconds - dt / 2 (episode_steps steps)
         self._t_end = self.config.episode_seconds - 0.5 * self._dt
         self._action_shape = (self.model.nu,)
-        self._vmax2 = self.config.max_joint_velocity ** 2
+        self._divergence = DivergenceCheck(self.data, self.config.max_joint_velocity)
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(n_obs,), dtype=np.float64)
         limit = self.torque_limit
         self.action_space = spaces.Box(-limit.astype(np.float32), limit.astype(np.float32), dtype=np.float32)
         self._needs_reset = True
         self._last_obs = np.zeros(n_obs)
-        self._noise_mask = np.array([i not in range(*self.obs_slices["H_d"].indices(n_obs)) for i in range(n_obs)])
         self._delay = ActuationDelay(self.config.action_delay, self.model.nu)
 
     # --- to be defined by the plants ------------------------------------------------------
@@ -206,7 +203,7 @@ class LimitCycleEnv(MujocoEnv):
 
     def plant_state(self) -> np.ndarray:
         """The plant's exact state in the observation's layout without H_d (no observation noise)."""
-        return np.concatenate((self._qpos, self._qvel)).take(self._state_index)
+        return self._layout.state(self._qpos, self._qvel)
 
     def link_state(self) -> tuple[np.ndarray, np.ndarray]:
         """(q, q̇) of the link joints."""
@@ -351,47 +348,6 @@ class LimitCycleEnv(MujocoEnv):
                 "motor_work_pos": nan, "peak_torque": nan, "reward_energy": nan, "reward_constraint": nan,
                 "reward_effort": nan, "diverged": True, "truncation_reason": reason}
 
-    def _divergence(self, t_expected: float) -> str | None:
-        d = self.data
-        # MuJoCo meets a NaN or a huge acceleration by resetting the state (time included)
-        # and counting a warning; a clock that fell back is the cheap sign of that
-        if d.time < t_expected - 1e-9:
-            return f"diverged: MuJoCo {divergence_warning(d) or 'reset'} before t={t_expected:.4f} s"
-        qvel, qpos = self._qvel, self._qpos
-        # ‖q̇‖₂ bounds every |q̇_i|: one dot product decides the common case (NaN fails it too)
-        if qvel.dot(qvel) <= self._vmax2 and math.isfinite(qpos.dot(qpos)):
-            return None
-        if not (np.isfinite(qvel).all() and np.isfinite(qpos).all()):
-            return f"diverged: non-finite state at t={self.time:.4f} s"
-        speed = float(np.abs(qvel).max())
-        if speed > self.config.max_joint_velocity:
-            return f"diverged: joint speed {speed:.1f} rad/s > max_joint_velocity at t={self.time:.4f} s"
-        return None
-
     def _get_obs(self, h_d: float) -> np.ndarray:
-        obs = np.concatenate((self._qpos, self._qvel, (h_d,)))
-        if not self._obs_identity:
-            obs = obs.take(self._obs_index)
-        if self.config.obs_noise > 0.0:
-            obs[self._noise_mask] += self.config.obs_noise * self.np_random.standard_normal(int(self._noise_mask.sum()))
-        return obs
-
-    def _observation_index(self) -> np.ndarray:
-        """Indices into [qpos; qvel; H_d] that give the observation, in ``obs_slices`` order."""
-        nq, nv = self.model.nq, self.model.nv
-        index = np.zeros(max(s.stop for s in self.obs_slices.values()), dtype=int)
-        for key, sl in self.obs_slices.items():
-            if key == "H_d":
-                index[sl] = nq + nv
-            else:
-                adr, is_vel = self._state_address(key)
-                index[sl] = adr + (nq if is_vel else 0)
-        return index
-
-
-def _as_slice(index: np.ndarray) -> slice | np.ndarray:
-    """A contiguous ascending index as a slice (views, no copies), any other as it is."""
-    if len(index) and np.array_equal(index, np.arange(index[0], index[0] + len(index))):
-        return slice(int(index[0]), int(index[0]) + len(index))
-    return index
-
+        noise = self.config.obs_noise
+        return self._layout.observe(self._qpos, self._qvel, h_d, noise, self.np_random if noise > 0.0 else None)

@@ -1,15 +1,7 @@
-"""Bad input gets a clear error naming the argument: environments, controllers, wrappers and
-the two command-line tools (exit status 2, one line, no traceback)."""
+"""Bad input gets a clear error naming the argument: environments, controllers and residual
+environments (the command-line tools: tests/test_bad_cli_inputs.py)."""
 
 from __future__ import annotations
-
-import json
-import os
-import signal
-import subprocess
-import sys
-import time
-from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -19,9 +11,7 @@ from hypothesis import strategies as st
 
 from baselines import make_controller
 from baselines.residual import ResidualEnv, ZeroResidual
-from eval import cli as lc_eval
 from eval.trajectory import rollout
-from train import cli as lc_train
 
 E, F = "lc_envs/ElasticArm-v0", "lc_envs/FrictionArm-v0"
 
@@ -227,205 +217,10 @@ def test_wrapper_arguments_and_actions():
         env.step(np.full(6, np.nan))
 
 
-# --- the command-line tools ---------------------------------------------------------------------
-
-def _cli(main, args, capsys):
-    """(exit status, stderr) of an in-process run of a CLI's main."""
-    try:
-        status = main(args)
-    except SystemExit as exit_:  # argparse
-        status = exit_.code
-    err = capsys.readouterr().err
-    assert "Traceback" not in err
-    return status, err
-
-
-def _policy_dir(tmp_path, name, config, model=True):
-    directory = tmp_path / name
-    directory.mkdir()
-    (directory / "config.json").write_text(json.dumps(config))
-    if model:
-        (directory / "model.zip").write_bytes(b"not a model")
-    return directory
-
-
-LC_EVAL = [
-    (["--env", "lc_envs/Nope-v0", "--controller", "rigid-lc"], "not an lc_envs environment"),
-    (["--env", "CartPole-v1", "--controller", "rigid-lc"], "not an lc_envs environment"),
-    (["--env", F, "--controller", "rigid-lc", "--seed", "-1"], "--seed"),
-    (["--env", F, "--controller", "pid"], "unknown controller"),
-    (["--env", F, "--controller", "rigid-lc", "--env-kwargs", "{oops"], "not valid JSON"),
-    (["--env", F, "--controller", "rigid-lc", "--env-kwargs", "[1]"], "JSON object"),
-    (["--env", F, "--controller", "rigid-lc", "--env-kwargs", '{"H_d": -1}'], "H_d"),
-    (["--env", F, "--controller", "rigid-lc", "--env-kwargs", '{"H_d": "0.2"}'], "H_d"),
-    (["--env", F, "--controller", "rigid-lc", "--controller-kwargs", '{"K_q": 1}'], "K_q"),
-    (["--env", F, "--controller", "rigid-lc", "--workers", "0"], "--workers"),
-    (["--env", F, "--controller", "rigid-lc", "--episodes", "0"], "--episodes"),
-    (["--scenario", "nope"], "unknown scenario"),
-    (["--scenario", "default", "--env-kwargs", '{"H_d": 0.3}'], "--env-kwargs"),
-    (["--controller", "rigid-lc"], "--controller needs --env"),
-    (["--env", F, "--controller", "rigid-lc", "--scenario", "default"], "argument --scenario"),
-]
-
-
-@pytest.mark.parametrize(("args", "match"), LC_EVAL, ids=[f"{i}" for i in range(len(LC_EVAL))])
-def test_lc_eval(args, match, tmp_path, capsys):
-    status, err = _cli(lc_eval.main, [*args, "--out", str(tmp_path / "run"), "--quiet"], capsys)
-    assert status == 2 and match in err, err
-
-
-def test_lc_eval_output_directory_problems(tmp_path, capsys):
-    a_file = tmp_path / "file"
-    a_file.write_text("x")
-    for out in (a_file, a_file / "below", Path("/proc/lc-eval-cannot-write-here")):
-        status, err = _cli(lc_eval.main, ["--env", F, "--controller", "rigid-lc", "--out", str(out), "--quiet",
-                                          "--env-kwargs", '{"episode_seconds": 0.01}'], capsys)
-        assert status == 2 and "cannot write" in err, err
-    status, err = _cli(lc_eval.main, ["--summarize", str(tmp_path / "nothing")], capsys)
-    assert status == 2 and "run.json" in err
-
-
-def test_lc_eval_policy_directory_problems(tmp_path, capsys):
-    no_model = _policy_dir(tmp_path, "no-model", {"env_id": "lc_envs/FrictionArmResidual-v0", "env_kwargs": {},
-                                                  "algo": "sac", "base": "friction-lc"}, model=False)
-    incomplete = _policy_dir(tmp_path, "incomplete", {"env_id": "lc_envs/FrictionArmResidual-v0"})
-    bad_algo = _policy_dir(tmp_path, "bad-algo", {"env_id": "lc_envs/FrictionArmResidual-v0", "env_kwargs": {},
-                                                  "algo": "dqn", "base": "friction-lc"})
-    other_env = _policy_dir(tmp_path, "other-env", {"env_id": "lc_envs/ElasticArmResidual-v0", "env_kwargs": {},
-                                                    "algo": "sac", "base": "elastic-lc"})
-    (tmp_path / "not-json").mkdir()
-    (tmp_path / "not-json" / "config.json").write_text("{oops")
-    for args, match in ((["--policy", str(no_model)], "no model.zip"), (["--policy", str(incomplete)], "lacks"),
-                        (["--policy", str(bad_algo)], "algo"), (["--policy", str(tmp_path / "not-json")],
-                                                                "not valid JSON"),
-                        (["--policy", str(tmp_path)], "no config.json"),
-                        (["--env", F, "--controller", "rigid-lc", "--policy", str(other_env)], "trained on")):
-        status, err = _cli(lc_eval.main, [*args, "--out", str(tmp_path / "run"), "--quiet"], capsys)
-        assert status == 2 and match in err, err
-
-
-LC_TRAIN = [
-    (["--env", "lc_envs/Nope-v0", "--timesteps", "10"], "no residual environment"),
-    (["--env", "CartPole-v1", "--timesteps", "10"], "no residual environment"),
-    (["--env", F, "--timesteps", "10", "--seed", "-1"], "seed"),
-    (["--env", F, "--timesteps", "0"], "timesteps"),
-    (["--env", F, "--timesteps", "10", "--n-envs", "0"], "n_envs"),
-    (["--env", F, "--timesteps", "10", "--env-kwargs", '{"scale": -1}'], "scale"),
-    (["--env", F, "--timesteps", "10", "--env-kwargs", '{"mode": "bogus"}'], "mode"),
-    (["--env", F, "--timesteps", "10", "--env-kwargs", "{oops"], "not valid JSON"),
-    (["--env", F, "--timesteps", "10", "--base", "pid"], "unknown controller"),
-    (["--env", F, "--timesteps", "10", "--algo", "dqn"], "--algo"),
-    (["--env", F, "--timesteps", "10", "--resume"], "holds no"),
-]
-
-
-@pytest.mark.parametrize(("args", "match"), LC_TRAIN, ids=[f"{i}" for i in range(len(LC_TRAIN))])
-def test_lc_train(args, match, tmp_path, capsys):
-    status, err = _cli(lc_train.main, [*args, "--out", str(tmp_path / "run"), "--quiet"], capsys)
-    assert status == 2 and match in err, err
-
-
-def test_lc_train_hyperparameter_files(tmp_path, capsys):
-    bad_json, not_mapping, bad_yaml = tmp_path / "hp.json", tmp_path / "list.json", tmp_path / "hp.yaml"
-    bad_json.write_text("{oops")
-    not_mapping.write_text("[1, 2]")
-    bad_yaml.write_text("a: [1, 2")
-    for path, match in ((bad_json, f"{bad_json} is not valid JSON"), (not_mapping, "mapping"),
-                        (bad_yaml, f"{bad_yaml} is not valid YAML"), (tmp_path / "missing.json", "missing.json")):
-        status, err = _cli(lc_train.main, ["--env", F, "--timesteps", "10", "--hyperparams", str(path), "--out",
-                                           str(tmp_path / "run"), "--quiet"], capsys)
-        assert status == 2 and match in err, err
-    a_file = tmp_path / "file"
-    a_file.write_text("x")
-    status, err = _cli(lc_train.main, ["--env", F, "--timesteps", "10", "--out", str(a_file / "below"), "--quiet"],
-                       capsys)
-    assert status == 2 and "below" in err
-
-
-# --- resume: a run of another identity is refused, its directory untouched ---------------------------
-
-def _snapshot(directory: Path) -> dict[str, bytes]:
-    return {str(p.relative_to(directory)): p.read_bytes() for p in sorted(directory.rglob("*")) if p.is_file()}
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize(("change", "match"), [
-    (["--env-kwargs", '{"H_d": 0.2, "episode_seconds": 0.05}'], "env_kwargs"),
-    (["--seed", "1"], "seeds"),
-    (["--controller", "friction-lc"], "cases"),
-])
-def test_resume_refuses_another_run(change, match, tmp_path, capsys):
-    out = tmp_path / "run"
-    base = {"--env": F, "--controller": "rigid-lc", "--seed": "0", "--env-kwargs": '{"H_d": 0.3, "episode_seconds": 0.05}'}
-    args = [x for k, v in base.items() for x in (k, v)]
-    status, _ = _cli(lc_eval.main, [*args, "--episodes", "1", "--no-floquet", "--no-plots", "--out", str(out),
-                                    "--quiet"], capsys)
-    assert status == 0
-    before = _snapshot(out)
-    changed = dict(base)
-    changed[change[0]] = change[1]
-    args = [x for k, v in changed.items() for x in (k, v)]
-    status, err = _cli(lc_eval.main, [*args, "--episodes", "1", "--no-floquet", "--no-plots", "--out", str(out),
-                                      "--resume", "--quiet"], capsys)
-    assert status == 2 and "holds another run" in err and match in err, err
-    assert _snapshot(out) == before
-
-
-@pytest.mark.slow
-def test_resume_refuses_foreign_episodes_and_another_scenario(tmp_path, capsys):
-    out = tmp_path / "run"
-    args = ["--env", F, "--controller", "rigid-lc", "--env-kwargs", '{"episode_seconds": 0.05}', "--episodes", "1",
-            "--no-floquet", "--no-plots", "--out", str(out), "--quiet"]
-    assert _cli(lc_eval.main, args, capsys)[0] == 0
-    foreign = {"case": "someone-else", "seed": 0, "env": F, "controller": "rigid-lc", "env_kwargs": {},
-               "controller_kwargs": {}, "metrics": {}}
-    with (out / "episodes.jsonl").open("a") as f:
-        f.write(json.dumps(foreign) + "\n")
-    before = _snapshot(out)
-    status, err = _cli(lc_eval.main, [*args, "--resume"], capsys)
-    assert status == 2 and "an episode of another run" in err and "someone-else" in err, err
-    status, err = _cli(lc_eval.main, ["--scenario", "default", "--out", str(out), "--resume", "--quiet"], capsys)
-    assert status == 2 and "scenario 'adhoc' there, 'default' now" in err, err
-    assert _snapshot(out) == before
-
-
-# --- faults --------------------------------------------------------------------------------------
-
-def _session_members(sid: int) -> list[int]:
-    members = []
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
-            except OSError:
-                continue
-            if int(fields[3]) == sid and fields[0] != "Z":  # session id; zombies are gone already
-                members.append(int(entry.name))
-    return members
-
-
-@pytest.mark.slow
-@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
-def test_a_killed_run_leaves_no_worker_behind(tmp_path):
-    """SIGKILL of lc-eval's main process with --workers 2: its workers notice and exit."""
-    proc = subprocess.Popen([sys.executable, "-m", "eval.cli", "--env", F, "--controller", "rigid-lc", "--episodes",
-                             "4", "--workers", "2", "--no-floquet", "--env-kwargs", '{"episode_seconds": 60}',
-                             "--out", str(tmp_path / "run"), "--quiet"], start_new_session=True,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.time() + 60
-    while len(_session_members(proc.pid)) < 3 and time.time() < deadline:  # main and two workers
-        time.sleep(0.5)
-    assert len(_session_members(proc.pid)) >= 3
-    os.kill(proc.pid, signal.SIGKILL)
-    proc.wait()
-    time.sleep(10)
-    assert _session_members(proc.pid) == []
-
-
 # --- any valid keywords make an environment whose info has the documented keys ----------------------
 
-INFO_KEYS = {"time", "H", "H_d", "H_tilde", "x", "xdot", "v", "motor_power", "reward_energy", "reward_constraint",
-             "reward_effort", "diverged"}
+INFO_KEYS = {"time", "H", "H_d", "H_tilde", "x", "xdot", "v", "motor_power", "torque_sq_integral", "motor_work_pos",
+             "peak_torque", "reward_energy", "reward_constraint", "reward_effort", "diverged"}
 
 keywords = st.fixed_dictionaries({}, optional={
     "H_d": st.one_of(st.floats(0.0, 2.0), st.just([[0.0, 0.5], [0.01, 0.1]])),

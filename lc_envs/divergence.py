@@ -1,0 +1,45 @@
+"""When a simulation has diverged: the check every step runs, cheap in the common case."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from lc_envs.mujoco_compat import divergence_warning
+
+__all__ = ["DivergenceCheck"]
+
+
+class DivergenceCheck:
+    """The reason a step diverged, or None.
+
+    A step has diverged when MuJoCo reset the state (it meets a NaN or a huge acceleration by
+    resetting the state, time included, and counting a warning: a clock that fell back is the
+    cheap sign of that), when the state is not finite, or when a joint or motor speed exceeds
+    ``max_joint_velocity`` [rad/s].
+    """
+
+    def __init__(self, data: mujoco.MjData, max_joint_velocity: float):
+        self.data = data
+        self.max_joint_velocity = max_joint_velocity
+        self._vmax2 = max_joint_velocity ** 2
+        # views into MuJoCo's state: no copies per step
+        self._qpos, self._qvel = data.qpos, data.qvel
+
+    def __call__(self, t_expected: float) -> str | None:
+        """Check the state after a step that should have reached ``t_expected`` [s]."""
+        d = self.data
+        if d.time < t_expected - 1e-9:
+            return f"diverged: MuJoCo {divergence_warning(d) or 'reset'} before t={t_expected:.4f} s"
+        qvel, qpos = self._qvel, self._qpos
+        # ‖q̇‖₂ bounds every |q̇_i|: one dot product decides the common case (NaN fails it too)
+        if qvel.dot(qvel) <= self._vmax2 and math.isfinite(qpos.dot(qpos)):
+            return None
+        if not (np.isfinite(qvel).all() and np.isfinite(qpos).all()):
+            return f"diverged: non-finite state at t={d.time:.4f} s"
+        speed = float(np.abs(qvel).max())
+        if speed > self.max_joint_velocity:
+            return f"diverged: joint speed {speed:.1f} rad/s > max_joint_velocity at t={d.time:.4f} s"
+        return None
