@@ -34,9 +34,8 @@ to 1), one every ``adaptation_window``. τ_link is the torque the drive applies 
 - elastic-joint arm: the spring torque K(θ_m − q) of the measured motor and link angles
   (Paper E (3a); springs and motor inertias are known), a smooth power integrated by
   Simpson's rule per block (the trapezoid's error, ∝ Δt² times the spring power's curvature,
-  was the largest term of the balance on a nominal model: 4e-5 J per 0.1 s window against
-  2e-9 J with Simpson, at 1 kHz, enough to move the estimate by 1e-3 and the energy error
-  of elastic-lc by 10x). The energies' block means are Simpson's too.
+  is the largest term of the balance on a nominal model otherwise: docs/design-choices.md).
+  The energies' block means are Simpson's too.
 
 **Estimate.** Each window adds a row r [θ; π] = b. The estimate is the posterior mean under a
 Gaussian prior, from the accumulated sums Σ rrᵀ, Σ rb, Σ b²:
@@ -56,13 +55,13 @@ to gravity along the orbit is not seen), and under noise some of those only poor
 model takes θ̂ only along the eigen-directions of θ's posterior covariance whose standard
 deviation is below ``adaptation_threshold``; along the others it keeps the prior. What
 error matters differs by arm: on ElasticArm the regulated energy holds the gravitational
-potential, and a link scale off by 1 % moves the energy by about 0.02 J and the constraint
-by 2 mm, above what measurement noise costs (threshold 0.002: under ``obs-noise`` nothing
-qualifies within an episode); on FrictionArm Paper F's potential holds no mass, a 1 % error
-is about 1e-3 J, and the threshold 0.03 lets the model move within the first seconds, before
-friction can stop an arm that the wrong model drives (docs/designs.md has both runs). The
-applied scales are bounded to :data:`SCALE_BOUNDS`, π̂ ≤ 0. At rest the balance says nothing
-(no motion, no work), and the estimate stays where it is.
+potential, so a small link-scale error costs more energy and constraint error than
+measurement noise does (threshold 0.002: under ``obs-noise`` nothing qualifies within an
+episode); on FrictionArm Paper F's potential holds no mass, and the threshold 0.03 lets the
+model move within the first seconds, before friction can stop an arm that the wrong model
+drives (docs/design-choices.md has the sizes, docs/designs.md both runs). The applied
+scales are bounded to :data:`SCALE_BOUNDS`, π̂ ≤ 0. At rest the balance says nothing (no
+motion, no work), and the estimate stays where it is.
 
 Friction estimated here only separates the balance; friction *compensation* stays with the
 controller's own law (Paper F's π̂ in ``friction-lc``), whose Lyapunov argument holds for the
@@ -134,6 +133,16 @@ class EnergyBalanceEstimator:
         self._noise_floor = float(noise_std) ** 2
         self._threshold = float(threshold)
         self.reset()
+
+    def __getstate__(self) -> dict:
+        # Pinocchio's Data is scratch memory (its regressor buffers do not survive a copy): a copy makes its own
+        state = self.__dict__.copy()
+        del state["_data"]
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._data = self._model.createData()
 
     @property
     def link_scale(self) -> np.ndarray:

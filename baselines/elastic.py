@@ -30,7 +30,7 @@ cascaded design closes around its own τ_des. So the sampled realizations are th
   τ̃ then follows the recurrence of E(15b)'s sampled solutions for any control period.
 - ``zoh``: E(12b) evaluated at the sample and held. The held torque lags the one the
   continuous law would apply during the period, and the lagging spring torque injects
-  energy: H settles above H_d by an amount first order in Δt (0.004 J at 1 ms).
+  energy: H settles above H_d by an amount first order in Δt (docs/paper-e.md).
 
 The exact realization is the default because it is Paper E's design at the samples; the
 offset of ``zoh`` is an artefact of the hold, not of the design (docs/paper-e.md compares

@@ -229,7 +229,16 @@ class AnalyticController(ABC):
         return state
 
     def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
-        """Restore an internal state from ``state_dict`` (and the model it was computed with)."""
+        """Restore an internal state from ``state_dict`` (and the model it was computed with).
+
+        Raises:
+            ValueError: naming the keys the state lacks.
+        """
+        needed = [*self.state_attributes, *(f"_adaptation.{k}" for k in
+                                            (self.adaptation.state_keys if self.adaptation is not None else ()))]
+        missing = [k for k in needed if k not in state]
+        if missing:
+            raise ValueError(f"{self.name}: the state lacks {', '.join(missing)} (a state_dict of another controller?)")
         for name in self.state_attributes:
             setattr(self, name, np.array(state[name], dtype=float, copy=True))
         if self.adaptation is not None:

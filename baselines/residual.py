@@ -101,6 +101,8 @@ class ResidualEnv(gym.Env):
         if self.base is None and self.mode.needs_base:
             raise ValueError(f"mode {self.mode.name!r} acts through a base controller; base='none' takes "
                              "'torque' or 'nullspace'")
+        if not isinstance(base_state, (bool, np.bool_)):
+            raise ValueError(f"base_state must be true or false, got {base_state!r}")
         if base_state and self.base is None:
             raise ValueError("base_state=True needs a base controller")
         self.base_randomization = _check_randomization(base_randomization, self._base_kwargs)

@@ -123,7 +123,17 @@ def _adhoc_scenario(args, parser) -> Scenario:
     env_kwargs = _json_arg(parser, args.env_kwargs, "--env-kwargs")
     env_kwargs.setdefault("initial_state", "random")
     ctrl_kwargs = _json_arg(parser, args.controller_kwargs, "--controller-kwargs")
+    repeated = sorted({c for c in args.controller if args.controller.count(c) > 1})
+    if repeated:
+        parser.error(f"--controller {', '.join(repeated)} given more than once (it would run the same seeds twice)")
     condition = None if args.condition is None else get_condition(args.condition)
+    if condition is not None:
+        for given, fixed, flag in ((env_kwargs, condition.env_kwargs, "--env-kwargs"),
+                                   (ctrl_kwargs, condition.controller_kwargs, "--controller-kwargs")):
+            clash = sorted(given.keys() & fixed.keys())
+            if clash:
+                parser.error(f"{flag} sets {', '.join(clash)}, which --condition {condition.name} fixes "
+                             f"({', '.join(f'{k}={fixed[k]!r}' for k in clash)}); give one of them")
     if condition is not None and args.env:
         condition.check_plant(args.env)
         env_kwargs, ctrl_kwargs = {**env_kwargs, **condition.env_kwargs}, {**ctrl_kwargs, **condition.controller_kwargs}
@@ -148,6 +158,20 @@ def _adhoc_scenario(args, parser) -> Scenario:
     return Scenario(name="adhoc", description=", ".join(what + [c.name for c in cases]), cases=tuple(cases))
 
 
+def _start_run(out_dir: Path, scenario: Scenario, seeds: list[int], argv, resume: bool) -> None:
+    """Write ``run.json``, or with ``resume`` check that the directory holds this run."""
+    from eval.records import check_resume, read_episodes, run_identity
+    from eval.report import write_run_info
+
+    if resume and (out_dir / "run.json").exists():
+        check_resume(out_dir, run_identity(scenario, seeds))
+    elif resume and read_episodes(out_dir / "episodes.jsonl"):
+        raise ValueError(f"--resume: {out_dir} holds episodes but no run.json to say which run they belong to; "
+                         "choose another --out")
+    else:
+        write_run_info(out_dir, scenario, seeds, argv)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = _parser()
     args = parser.parse_args(argv)
@@ -160,8 +184,8 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--workers must be >= 1")
     try:
         # heavy imports after argument parsing, so that --help and --list stay fast
-        from eval.records import check_resume, run_identity
-        from eval.report import finish_run, summarize_dir, write_run_info
+        from eval.records import RunLock
+        from eval.report import finish_run, summarize_dir
         from eval.runner import RunOptions, check_cases, run_cases
 
         if args.summarize is not None:
@@ -184,12 +208,10 @@ def main(argv: list[str] | None = None) -> int:
                              floquet=not args.no_floquet and scenario.floquet,
                              save_trajectories=args.save_trajectories,
                              show_progress=not args.quiet)
-        if args.resume and (out_dir / "run.json").exists():
-            check_resume(out_dir, run_identity(scenario, seeds))
-        else:
-            write_run_info(out_dir, scenario, seeds, argv)
-        results = run_cases(scenario.cases, seeds, out_dir, options, resume=args.resume)
-        text = finish_run(scenario, results, out_dir, plots=not args.no_plots)
+        with RunLock(out_dir):
+            _start_run(out_dir, scenario, seeds, argv, args.resume)
+            results = run_cases(scenario.cases, seeds, out_dir, options, resume=args.resume)
+            text = finish_run(scenario, results, out_dir, plots=not args.no_plots)
         if args.video:
             from eval.video import record_video
 

@@ -9,9 +9,8 @@ their seeds). Every design sees only what a robot's controller measures (the obs
 contract of :mod:`baselines.residual`); docs/designs.md has the evidence for the forms below.
 
 - ElasticArm: no residual is shipped. elastic-lc+adaptation leaves errors at the level of the
-  exact model (5e-5 J on the nominal plant and under every mass error evaluated); a residual
-  torque on its desired link torque (:data:`ELASTIC_RESIDUAL_TRIED`, trained as the others)
-  was 70-7000x worse than that at every periodic evaluation.
+  exact model; a residual torque on its desired link torque (:data:`ELASTIC_RESIDUAL_TRIED`,
+  trained as the others) was worse than that at every periodic evaluation (docs/designs.md).
 - friction-lc+adaptation + residual, mode ``push``: the base corrects its own model; what no
   model correction can do is restart an arm that friction has stopped below H_d (its
   pumping torque is ∝ v, and at rest the energy balance says nothing). The residual's force
@@ -83,8 +82,7 @@ _ELASTIC_REWARD = {"energy_weight": 16.0, "constraint_weight": 2500.0}
 _FRICTION_REWARD = {"energy_weight": 400.0, "effort_weight": 1e-5}
 #: a Cauchy loss of the energy error (σ = 5 mJ): near the cycle as the quadratic with weight
 #: 4e4, beyond σ logarithmic, so that the random start's transient does not swamp the reward
-#: of the last millijoules (with the quadratic reward the periodic evaluations of the same
-#: training were 0.019-0.07 J, with this loss 0.006-0.009 J)
+#: of the last millijoules (docs/designs.md compares the two rewards)
 _FRICTION_PRECISION_REWARD = {"energy_weight": 4e4, "energy_reward_scale": 0.005, "effort_weight": 1e-5}
 #: friction-lc correcting its own model, with a nullspace force (±2 N m) below 0.9 H_d that can
 #: restart a stalled arm

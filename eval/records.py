@@ -9,13 +9,15 @@ this module.
 A run's identity (:func:`run_identity`: the scenario, its cases with their environment and
 controller keywords, the seeds, and a hash of every trained policy's files) is stored in
 ``run.json``; :func:`check_resume` refuses to add episodes to a directory whose identity or
-records differ, and names the difference.
+records differ, and names the difference. :class:`RunLock` makes one process at a time the
+writer of a run directory.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import hashlib
+import io
 import json
 import os
 import platform
@@ -25,7 +27,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["EpisodeLog", "check_resume", "jsonable", "read_episodes", "run_identity", "versions"]
+__all__ = ["EpisodeLog", "RunLock", "check_resume", "jsonable", "read_episodes", "read_run_info", "run_identity",
+           "versions"]
 
 #: the files of a trained policy whose contents belong to a run's identity
 POLICY_FILES = ("config.json", "model.zip", "vecnormalize.pkl")
@@ -54,22 +57,84 @@ def read_episodes(path: Path) -> list[dict[str, Any]]:
     """The records of an ``episodes.jsonl``; a last line cut by an interruption is dropped.
 
     Raises:
-        ValueError: if a line other than the last is not valid JSON.
+        ValueError: if a line other than the last is not valid JSON, a line is not an episode
+            record (an object with its case and seed), or two lines hold the same episode.
     """
     if not path.exists():
         return []
-    records = []
+    records, seen = [], {}
     lines = path.read_text(encoding="utf-8").splitlines()
     for i, line in enumerate(lines):
         if not line.strip():
             continue
         try:
-            records.append(json.loads(line))
+            record = json.loads(line)
         except json.JSONDecodeError:
             if i == len(lines) - 1:
                 break  # the episode being written when the run was stopped
             raise ValueError(f"{path}: line {i + 1} is not valid JSON") from None
+        if not isinstance(record, dict) or not {"case", "seed", "metrics"} <= record.keys():
+            raise ValueError(f"{path}: line {i + 1} is not an episode record (an object with case, seed and metrics)")
+        key = (record["case"], record["seed"])
+        if key in seen:
+            raise ValueError(f"{path}: line {i + 1} repeats the episode of line {seen[key]} (case {key[0]!r}, "
+                             f"seed {key[1]!r}); remove one of them")
+        seen[key] = i + 1
+        records.append(record)
     return records
+
+
+def read_run_info(out_dir: Path) -> dict[str, Any]:
+    """The contents of ``out_dir/run.json``.
+
+    Raises:
+        ValueError: naming the file if it is missing, not valid JSON or not an object.
+    """
+    path = out_dir / "run.json"
+    if not path.exists():
+        raise ValueError(f"{out_dir} has no run.json: not an lc-eval output directory")
+    try:
+        info = json.loads(path.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as err:
+        raise ValueError(f"{path} is not valid JSON: {err}") from None
+    if not isinstance(info, dict):
+        raise ValueError(f"{path} does not hold a run description (a JSON object)")
+    return info
+
+
+class RunLock:
+    """One writer per run directory: an exclusive lock on ``out_dir/.lock``, held while the run
+    writes. The operating system releases it when the process ends, however it ends, so a
+    crashed run leaves no lock behind (where ``fcntl`` is missing the lock is a no-op).
+
+    Raises:
+        ValueError: on entering, if another process holds the directory.
+    """
+
+    def __init__(self, out_dir: Path):
+        self.path = out_dir / ".lock"
+        self._file: io.TextIOWrapper | None = None
+
+    def __enter__(self) -> RunLock:
+        try:
+            import fcntl
+        except ImportError:  # not POSIX
+            return self
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._file = self.path.open("a")
+        try:
+            fcntl.flock(self._file.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            self._file.close()
+            self._file = None
+            raise ValueError(f"another lc-eval is writing to {self.path.parent}; wait for it or choose another --out") \
+                from None
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._file is not None:
+            self._file.close()  # closing releases the lock
+            self._file = None
 
 
 class EpisodeLog:
@@ -154,8 +219,8 @@ def check_resume(out_dir: Path, identity: dict[str, Any]) -> None:
     Checks ``run.json``'s identity and every record of ``episodes.jsonl`` (a case and seed of
     the run, with its keywords).
     """
-    info = json.loads((out_dir / "run.json").read_text())
-    if "identity" not in info:
+    info = read_run_info(out_dir)
+    if not isinstance(info.get("identity"), dict):
         raise ValueError(f"--resume: {out_dir / 'run.json'} records no run identity; start another --out")
     difference = _difference(info["identity"], identity)
     if difference is not None:

@@ -36,7 +36,7 @@ from eval.plots import (
     plot_sweep,
     slug,
 )
-from eval.records import jsonable, read_episodes, run_identity, versions
+from eval.records import jsonable, read_episodes, read_run_info, run_identity, versions
 from eval.runner import EpisodeResult
 from eval.scenarios import Case, Scenario, get_scenario
 from eval.summary import evaluate_expectations, phase_table, summarize, summary_table
@@ -93,10 +93,7 @@ def finish_run(scenario: Scenario, results: list[EpisodeResult], out_dir: Path, 
 
 def summarize_dir(out_dir: Path, plots: bool = True) -> str:
     """Rebuild the summary files (and the plots that need no trajectories, or saved ones) from disk."""
-    info_path = out_dir / "run.json"
-    if not info_path.exists():
-        raise ValueError(f"{out_dir} has no run.json: not an lc-eval output directory")
-    scenario = _scenario_from_info(json.loads(info_path.read_text()))
+    scenario = _scenario_from_info(read_run_info(out_dir))
     by_name = {c.name: c for c in scenario.cases}
     records = read_episodes(out_dir / "episodes.jsonl")
     if not records:

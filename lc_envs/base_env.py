@@ -113,8 +113,7 @@ class LimitCycleEnv(MujocoEnv):
         self._layout = ObservationLayout(self.obs_slices, self._state_address, self.model.nq, self.model.nv)
         n_obs = self._layout.size
         self._motor_index = as_slice(self._motor_dofs())
-        # views into MuJoCo's state (its buffers live as long as the data): no copies per step
-        self._qpos, self._qvel, self._ctrl = self.data.qpos, self.data.qvel, self.data.ctrl
+        self._bind_views()
         # step ends the episode at t >= episode_seconds - dt / 2 (episode_steps steps)
         self._t_end = self.config.episode_seconds - 0.5 * self._dt
         self._action_shape = (self.model.nu,)
@@ -125,6 +124,21 @@ class LimitCycleEnv(MujocoEnv):
         self._needs_reset = True
         self._last_obs = np.zeros(n_obs)
         self._delay = ActuationDelay(self.config.action_delay, self.model.nu)
+
+    def _bind_views(self) -> None:
+        # views into MuJoCo's state (its buffers live as long as the data): no copies per step
+        self._qpos, self._qvel, self._ctrl = self.data.qpos, self.data.qvel, self.data.ctrl
+
+    def __getstate__(self) -> dict[str, Any]:
+        # a copy (pickle, deepcopy) gets MuJoCo data of its own: the views are rebound to it
+        state = self.__dict__.copy()
+        for name in ("_qpos", "_qvel", "_ctrl"):
+            del state[name]
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._bind_views()
 
     # --- to be defined by the plants ------------------------------------------------------
 
@@ -273,7 +287,7 @@ class LimitCycleEnv(MujocoEnv):
         reason = self._divergence(t_expected)
         if reason is not None:
             self._needs_reset = True
-            return self._last_obs.copy(), 0.0, False, True, self._diverged_info(reason)
+            return self._last_obs.copy(), 0.0, False, True, self._diverged_info(reason, t_expected)
         t = d.time
         h_d = self.task.schedule(t)
         obs = self._get_obs(h_d)
@@ -338,12 +352,13 @@ class LimitCycleEnv(MujocoEnv):
         """End the episode from outside (a controller that failed at this state): the next
         ``step`` needs a ``reset``; the ``info`` of a diverged step with ``reason``."""
         self._needs_reset = True
-        return self._diverged_info(reason)
+        return self._diverged_info(reason, self.time)
 
-    def _diverged_info(self, reason: str) -> dict[str, Any]:
-        """The keys of every step's ``info``, NaN where the diverged state gives no value."""
+    def _diverged_info(self, reason: str, t: float) -> dict[str, Any]:
+        """The keys of every step's ``info`` at time t [s] (the end of the step that diverged:
+        MuJoCo's clock may have been reset), NaN where the diverged state gives no value."""
         nan, m = float("nan"), self.task.constraint.dim
-        return {"time": self.time, "H": nan, "H_d": self.task.schedule(self.time), "H_tilde": nan,
+        return {"time": t, "H": nan, "H_d": self.task.schedule(t), "H_tilde": nan,
                 "x": np.full(m, nan), "xdot": np.full(m, nan), "v": nan, "motor_power": nan, "torque_sq_integral": nan,
                 "motor_work_pos": nan, "peak_torque": nan, "reward_energy": nan, "reward_constraint": nan,
                 "reward_effort": nan, "diverged": True, "truncation_reason": reason}

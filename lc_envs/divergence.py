@@ -7,7 +7,7 @@ import math
 import mujoco
 import numpy as np
 
-from lc_envs.mujoco_compat import divergence_warning
+from lc_envs.mujoco_compat import DIVERGENCE_WARNINGS, divergence_warning
 
 __all__ = ["DivergenceCheck"]
 
@@ -15,9 +15,11 @@ __all__ = ["DivergenceCheck"]
 class DivergenceCheck:
     """The reason a step diverged, or None.
 
-    A step has diverged when MuJoCo reset the state (it meets a NaN or a huge acceleration by
-    resetting the state, time included, and counting a warning: a clock that fell back is the
-    cheap sign of that), when the state is not finite, or when a joint or motor speed exceeds
+    A step has diverged when MuJoCo reset the state (it meets a NaN or a huge position,
+    velocity or acceleration by resetting the state, time included, and counting a warning;
+    a reset in the first physics step of an episode leaves the clock where it should be, so
+    the warning counters are read at every step: reset with the data, any count is a reset),
+    when the state is not finite, or when a joint or motor speed exceeds
     ``max_joint_velocity`` [rad/s].
     """
 
@@ -25,21 +27,36 @@ class DivergenceCheck:
         self.data = data
         self.max_joint_velocity = max_joint_velocity
         self._vmax2 = max_joint_velocity ** 2
-        # views into MuJoCo's state: no copies per step
-        self._qpos, self._qvel = data.qpos, data.qvel
+        self._bind_views()
+
+    def _bind_views(self) -> None:
+        # views into MuJoCo's state and warning counters: no copies per step
+        self._qpos, self._qvel = self.data.qpos, self.data.qvel
+        first, last = int(DIVERGENCE_WARNINGS[0]), int(DIVERGENCE_WARNINGS[-1])
+        self._resets = self.data.warning.number[first:last + 1]
+
+    def __getstate__(self) -> dict:
+        # a copy checks the copied data: the views are rebound to it
+        state = self.__dict__.copy()
+        del state["_qpos"], state["_qvel"], state["_resets"]
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._bind_views()
 
     def __call__(self, t_expected: float) -> str | None:
         """Check the state after a step that should have reached ``t_expected`` [s]."""
         d = self.data
-        if d.time < t_expected - 1e-9:
+        if self._resets.any() or d.time < t_expected - 1e-9:
             return f"diverged: MuJoCo {divergence_warning(d) or 'reset'} before t={t_expected:.4f} s"
         qvel, qpos = self._qvel, self._qpos
         # ‖q̇‖₂ bounds every |q̇_i|: one dot product decides the common case (NaN fails it too)
         if qvel.dot(qvel) <= self._vmax2 and math.isfinite(qpos.dot(qpos)):
             return None
         if not (np.isfinite(qvel).all() and np.isfinite(qpos).all()):
-            return f"diverged: non-finite state at t={d.time:.4f} s"
+            return f"diverged: non-finite state at t={t_expected:.4f} s"
         speed = float(np.abs(qvel).max())
         if speed > self.max_joint_velocity:
-            return f"diverged: joint speed {speed:.1f} rad/s > max_joint_velocity at t={d.time:.4f} s"
+            return f"diverged: joint speed {speed:.1f} rad/s > max_joint_velocity at t={t_expected:.4f} s"
         return None

@@ -82,6 +82,17 @@ class RigidBodyModel:
         other.data = other.model.createData()
         return other
 
+    def __getstate__(self) -> dict:
+        # Pinocchio's Data is scratch memory of the model's algorithms and does not survive a
+        # copy whole (its regressor buffers): a copy makes its own
+        state = self.__dict__.copy()
+        del state["data"]
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self.data = self.model.createData()
+
     @property
     def link_masses(self) -> np.ndarray:
         """Mass of each link [kg]."""

@@ -9,7 +9,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-__all__ = ["full_inertia", "site_jacobian", "divergence_warning"]
+__all__ = ["DIVERGENCE_WARNINGS", "divergence_warning", "full_inertia", "site_jacobian"]
 
 _SPARSE_M_ATTR = "M" if hasattr(mujoco.MjData, "M") else "qM"
 _FULLM_TAKES_DATA = "d: mujoco._structs.MjData" in (mujoco.mj_fullM.__doc__ or "")
@@ -34,7 +34,8 @@ def site_jacobian(model: mujoco.MjModel, data: mujoco.MjData, site_id: int) -> t
     return jacp, jacr
 
 
-_DIVERGENCE_WARNINGS = (
+#: the warnings with which MuJoCo reports that it reset a numerically diverged state (contiguous)
+DIVERGENCE_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQPOS,
     mujoco.mjtWarning.mjWARN_BADQVEL,
     mujoco.mjtWarning.mjWARN_BADQACC,
@@ -47,7 +48,7 @@ def divergence_warning(data: mujoco.MjData) -> str | None:
     MuJoCo resets the state when it meets a NaN or huge qacc and only records a warning;
     the environments read it here to end the episode instead of going on silently.
     """
-    for w in _DIVERGENCE_WARNINGS:
+    for w in DIVERGENCE_WARNINGS:
         if data.warning[int(w)].number > 0:
             return w.name
     return None

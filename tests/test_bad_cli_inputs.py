@@ -56,6 +56,11 @@ LC_EVAL = [
     (["--scenario", "default", "--env-kwargs", '{"H_d": 0.3}'], "--env-kwargs"),
     (["--controller", "rigid-lc"], "--controller needs --env"),
     (["--env", F, "--controller", "rigid-lc", "--scenario", "default"], "argument --scenario"),
+    (["--env", F, "--controller", "rigid-lc", "--controller", "rigid-lc"], "given more than once"),
+    (["--env", F, "--controller", "rigid-lc", "--condition", "obs-noise", "--env-kwargs", '{"obs_noise": 0.1}'],
+     "--env-kwargs sets obs_noise, which --condition obs-noise fixes"),
+    (["--env", F, "--controller", "rigid-lc", "--condition", "model-mass+20%",
+      "--controller-kwargs", '{"model_mass_scale": 1.1}'], "--controller-kwargs sets model_mass_scale"),
 ]
 
 
@@ -93,6 +98,62 @@ def test_lc_eval_policy_directory_problems(tmp_path, capsys):
                         (["--env", F, "--controller", "rigid-lc", "--policy", str(other_env)], "trained on")):
         status, err = _cli(lc_eval.main, [*args, "--out", str(tmp_path / "run"), "--quiet"], capsys)
         assert status == 2 and match in err, err
+
+
+_QUICK = ["--env", F, "--controller", "rigid-lc", "--episodes", "2", "--env-kwargs", '{"episode_seconds": 0.02}',
+          "--no-floquet", "--no-plots", "--quiet"]
+
+
+def test_a_run_directory_whose_records_are_damaged_is_refused(tmp_path, capsys):
+    """A deleted run.json, a repeated or foreign line, a garbled run.json: --resume and
+    --summarize refuse with the file and the line, and change nothing."""
+    out = tmp_path / "run"
+    assert _cli(lc_eval.main, [*_QUICK, "--out", str(out)], capsys)[0] == 0
+    lines = (out / "episodes.jsonl").read_text().splitlines()
+    damaged = {
+        "repeated": ("\n".join([lines[0], lines[1], lines[0]]) + "\n", "line 3 repeats the episode of line 1"),
+        "not a record": ("\n".join([lines[0], "[1, 2]", lines[1]]) + "\n", "line 2 is not an episode record"),
+        "garbage": ("\n".join([lines[0], "{oops", lines[1]]) + "\n", "line 2 is not valid JSON"),
+    }
+    for text, match in damaged.values():
+        (out / "episodes.jsonl").write_text(text)
+        for args in (["--summarize", str(out)], [*_QUICK, "--out", str(out), "--resume"]):
+            status, err = _cli(lc_eval.main, args, capsys)
+            assert status == 2 and match in err, (args, err)
+        assert (out / "episodes.jsonl").read_text() == text
+    (out / "episodes.jsonl").write_text("\n".join(lines) + "\n")
+    info = (out / "run.json").read_text()
+    (out / "run.json").write_text("{oops")
+    for args in (["--summarize", str(out)], [*_QUICK, "--out", str(out), "--resume"]):
+        status, err = _cli(lc_eval.main, args, capsys)
+        assert status == 2 and f"{out / 'run.json'} is not valid JSON" in err, err
+    (out / "run.json").unlink()
+    status, err = _cli(lc_eval.main, [*_QUICK, "--out", str(out), "--resume"], capsys)
+    assert status == 2 and "holds episodes but no run.json" in err, err
+    (out / "run.json").write_text(info)
+    assert _cli(lc_eval.main, [*_QUICK, "--out", str(out), "--resume"], capsys)[0] == 0
+
+
+def test_one_writer_per_run_directory(tmp_path, capsys):
+    """A second lc-eval on a directory that a first one is writing is refused, and leaves the
+    first one's files alone; the lock goes with the process that held it."""
+    from eval.records import RunLock
+
+    out = tmp_path / "run"
+    with RunLock(out):
+        status, err = _cli(lc_eval.main, [*_QUICK, "--out", str(out)], capsys)
+        assert status == 2 and "another lc-eval is writing to" in err, err
+        assert not (out / "run.json").exists()
+        holder = subprocess.run([sys.executable, "-c", "from pathlib import Path; from eval.records import RunLock\n"
+                                 f"with RunLock(Path({str(out)!r})): pass"], capture_output=True, text=True)
+        assert holder.returncode != 0 and "another lc-eval" in holder.stderr
+    killed = subprocess.Popen([sys.executable, "-c", "import time; from pathlib import Path; from eval.records import "
+                               f"RunLock\nRunLock(Path({str(out)!r})).__enter__(); print('held', flush=True); "
+                               "time.sleep(60)"], stdout=subprocess.PIPE, text=True)
+    assert killed.stdout.readline().strip() == "held"
+    killed.send_signal(signal.SIGKILL)
+    killed.wait()
+    assert _cli(lc_eval.main, [*_QUICK, "--out", str(out)], capsys)[0] == 0  # a crashed run leaves no lock behind
 
 
 LC_TRAIN = [

@@ -121,6 +121,25 @@ def test_a_diverged_step_has_every_info_key():
     assert set(info0) <= set(info) and np.isnan(info["H"]) and np.isnan(info["x"]).all()
 
 
+@pytest.mark.filterwarnings("ignore")
+@pytest.mark.parametrize(("env_id", "kwargs", "options", "steps", "warning"), [
+    (F, {}, {"q": [1e11] * 6}, 1, "BADQPOS"),  # MuJoCo resets at t = 0: the clock reaches its target all the same
+    (F, {"pushes": [{"time": 0.0, "joint_impulse": [1e12] * 6}]}, None, 1, "BADQVEL"),
+    (E, {"pushes": [{"time": 0.5, "joint_impulse": [1e12, 0.0, 0.0]}]}, None, 501, "BADQVEL"),
+])
+def test_a_state_mujoco_resets_ends_the_episode_at_the_true_time(env_id, kwargs, options, steps, warning):
+    """MuJoCo meets a huge state by resetting it and counting a warning; the episode ends as
+    diverged at the step where that happened, with the time of that step (not MuJoCo's reset clock)."""
+    env = gym.make(env_id, **kwargs)
+    env.reset(seed=0, options=options)
+    dt = env.unwrapped.dt
+    for k in range(1, steps + 1):
+        _, _, _, truncated, info = env.step(np.zeros(env.action_space.shape))
+        assert truncated == (k == steps), k
+    assert info["diverged"] and warning in info["truncation_reason"]
+    assert info["time"] == pytest.approx(steps * dt) and f"before t={steps * dt:.4f} s" in info["truncation_reason"]
+
+
 # --- controllers ------------------------------------------------------------------------------
 
 @pytest.mark.parametrize(("name", "env_id", "options", "error", "match"), [
@@ -169,6 +188,10 @@ def test_controller_input_is_checked_and_its_state_never_poisoned():
     fresh = make_controller("friction-lc", env)
     fresh.reset(obs)
     np.testing.assert_array_equal(ctrl.act(obs), fresh.act(obs))
+    with pytest.raises(ValueError, match="the state lacks s_d"):
+        ctrl.load_state_dict({k: v for k, v in before.items() if k != "s_d"})
+    with pytest.raises(ValueError, match="lacks _adaptation"):
+        make_controller("friction-lc+adaptation", env).load_state_dict(before)
 
 
 def test_a_controller_meets_the_environment_it_was_built_for():
@@ -207,6 +230,8 @@ def test_wrapper_arguments_and_actions():
         ResidualEnv(plant, "friction-lc", 1.0, mode="joint")
     with pytest.raises(ValueError, match="base_state"):
         ResidualEnv(plant, "none", 1.0, base_state=True)
+    with pytest.raises(ValueError, match="base_state must be true or false"):
+        ResidualEnv(plant, "friction-lc", 1.0, base_state="false")
     with pytest.raises(ValueError, match="target_scale"):
         ResidualEnv(plant, "friction-lc", 1.0, mode="link_target", mode_kwargs={"target_scale": 2.0})
     env = gym.make("lc_envs/FrictionArmResidual-v0")
