@@ -1,5 +1,7 @@
 """Shared fixtures and helpers: one environment of each kind, seeded random link states,
-control steps from simulated seconds."""
+control steps from simulated seconds. Torch runs on one thread in the tests, as lc-train
+runs it: the networks are small, and on a shared machine its default threads cost far more
+than they give."""
 
 from __future__ import annotations
 
@@ -10,6 +12,14 @@ import pytest
 from lc_envs import PLANT_IDS
 
 ENV_IDS = list(PLANT_IDS)
+
+
+def pytest_configure(config):
+    try:
+        import torch
+    except ImportError:  # a core install: no training tests
+        return
+    torch.set_num_threads(1)
 
 
 @pytest.fixture(params=ENV_IDS, ids=["elastic", "friction"])

@@ -192,6 +192,26 @@ def test_lc_train_hyperparameter_files(tmp_path, capsys):
     status, err = _cli(lc_train.main, ["--env", F, "--timesteps", "10", "--out", str(a_file / "below"), "--quiet"],
                        capsys)
     assert status == 2 and "below" in err
+    for values, match in (({"learning_rate": "abc"}, "learning_rate must be a number > 0"),
+                          ({"batch_size": -1}, "batch_size must be an integer >= 1"),
+                          ({"eval_freq": 0}, "eval_freq must be an integer >= 1"),
+                          ({"gamma": 1.5}, "gamma must be a number > 0 and <= 1")):
+        path = tmp_path / "values.json"
+        path.write_text(json.dumps(values))
+        status, err = _cli(lc_train.main, ["--env", F, "--timesteps", "10", "--hyperparams", str(path), "--out",
+                                           str(tmp_path / "run"), "--quiet"], capsys)
+        assert status == 2 and match in err, err
+
+
+def test_a_budget_without_a_gradient_step_warns():
+    from train.config import TrainConfig
+    from train.run import TrainingBudgetWarning, train
+
+    config = TrainConfig(F, 100, "sac", hyperparams={"learning_starts": 200})
+    assert config.first_update == 200
+    with pytest.warns(TrainingBudgetWarning, match="more than 200 steps"), pytest.raises(TypeError, match="bogus"):
+        train(config.replace(env_kwargs={"bogus": 1}), Path("/nonexistent"))
+    assert TrainConfig(F, 100, "ppo", hyperparams={"n_steps": 64}, n_envs=2).first_update == 128
 
 
 # --- resume: a run of another identity is refused, its directory untouched ---------------------------

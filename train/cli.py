@@ -97,6 +97,10 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, TypeError, OSError) as err:
         print(f"lc-train: error: {err}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f"\nlc-train: interrupted; the model so far is saved in {args.out} (extend it with --resume)",
+              file=sys.stderr)
+        return 130
     print(f"model: {model}\nconfig: {args.out / 'config.json'}\nevaluate: lc-eval --policy {args.out}")
     return 0
 

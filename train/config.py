@@ -32,6 +32,26 @@ DEFAULT_HYPERPARAMS: dict[str, dict[str, Any]] = {
 }
 #: keys of the hyperparameters that are not SB3 constructor arguments
 RUN_KEYS = ("normalize", "eval_freq", "eval_episodes", "action_noise")
+#: the numeric hyperparameters checked before training: name -> (integer, lowest, highest, low inclusive)
+_NUMERIC = {"learning_rate": (False, 0.0, None, False), "gamma": (False, 0.0, 1.0, False), "tau": (False, 0.0, 1.0, False),
+            "buffer_size": (True, 1, None, True), "learning_starts": (True, 0, None, True),
+            "batch_size": (True, 1, None, True), "n_steps": (True, 1, None, True), "n_epochs": (True, 1, None, True),
+            "gradient_steps": (True, -1, None, True), "eval_freq": (True, 1, None, True),
+            "eval_episodes": (True, 1, None, True)}
+
+
+def _check_numeric(params: dict[str, Any]) -> None:
+    """ValueError naming the first numeric hyperparameter that is not a number in its range."""
+    for name, (integer, low, high, low_inclusive) in _NUMERIC.items():
+        if name not in params:
+            continue
+        value = params[name]
+        kind = "an integer" if integer else "a number"
+        ok = not isinstance(value, bool) and isinstance(value, int if integer else (int, float))
+        ok = ok and (value >= low if low_inclusive else value > low) and (high is None or value <= high)
+        if not ok:
+            bounds = (">= " if low_inclusive else "> ") + f"{low:g}" + ("" if high is None else f" and <= {high:g}")
+            raise ValueError(f"hyperparameter {name} must be {kind} {bounds}, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -68,6 +88,7 @@ class TrainConfig:
             raise ValueError(f"seed must be an integer >= 0, got {self.seed!r}")
         if not isinstance(self.env_kwargs, dict) or not isinstance(self.hyperparams, dict):
             raise ValueError("env_kwargs and hyperparams must be mappings")
+        _check_numeric({**DEFAULT_HYPERPARAMS[self.algo], **self.hyperparams})
         noise = self.hyperparams.get("action_noise")
         if noise is not None:
             if self.algo == "ppo":
@@ -85,6 +106,15 @@ class TrainConfig:
         """The SB3 constructor arguments: the defaults updated by the hyperparameters."""
         params = {**DEFAULT_HYPERPARAMS[self.algo], **self.hyperparams}
         return {k: v for k, v in params.items() if k not in RUN_KEYS}
+
+    @property
+    def first_update(self) -> int:
+        """The agent steps before the first gradient step: ``learning_starts`` (SAC, TD3) or
+        one rollout of ``n_steps`` per environment (PPO)."""
+        params = self.sb3_kwargs
+        if self.algo == "ppo":
+            return int(params["n_steps"]) * self.n_envs
+        return int(params["learning_starts"])
 
     @property
     def normalize(self) -> bool:

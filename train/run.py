@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import functools
 import json
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -37,7 +38,11 @@ from lc_envs.registration import make_env
 from train.callbacks import OrbitEvalCallback, ProgressBar
 from train.config import TrainConfig
 
-__all__ = ["train"]
+__all__ = ["TrainingBudgetWarning", "train"]
+
+
+class TrainingBudgetWarning(UserWarning):
+    """A training budget that ends before the algorithm's first gradient step."""
 
 #: fields of config.json that a resumed run must share with the run it extends
 _IDENTITY = ("env_id", "env_kwargs", "algo", "seed", "n_envs", "hyperparams")
@@ -48,7 +53,10 @@ def _check_resume(config: TrainConfig, out_dir: Path) -> dict[str, Any]:
     path = out_dir / "config.json"
     if not path.exists() or not (out_dir / "model.zip").exists():
         raise ValueError(f"--resume: {out_dir} holds no finished or saved run (config.json and model.zip)")
-    previous = json.loads(path.read_text())
+    try:
+        previous = json.loads(path.read_text())
+    except json.JSONDecodeError as err:
+        raise ValueError(f"--resume: {path} is not valid JSON: {err}") from None
     current = config.to_json()
     for key in _IDENTITY:
         if previous.get(key) != current[key]:
@@ -74,6 +82,10 @@ def train(config: TrainConfig, out_dir: Path, resume: bool = False, show_progres
             would change the run or not extend it.
     """
     out_dir = Path(out_dir)
+    if config.timesteps <= config.first_update:
+        warnings.warn(f"--timesteps {config.timesteps} takes no gradient step: the first comes after "
+                      f"{config.first_update} steps ({'n_steps x n_envs' if config.algo == 'ppo' else 'learning_starts'}); "
+                      f"train for more than {config.first_update} steps or lower it", TrainingBudgetWarning, stacklevel=2)
     make_env(config.env_id, **config.env_kwargs).close()  # fail early on bad keywords
     cls = algorithm_class(config.algo)
     if resume:
