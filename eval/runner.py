@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import json
 import os
+import socket
 import threading
 import time
 from collections import OrderedDict
@@ -192,6 +193,26 @@ def _exit_with_parent(parent: int) -> None:
     threading.Thread(target=watch, daemon=True, name="exit-with-parent").start()
 
 
+#: how long a Ray head may take to answer before --ray-address is given up [s]
+RAY_CONNECT_TIMEOUT = 10.0
+
+
+def _check_reachable(address: str) -> None:
+    """ValueError unless the head of a Ray cluster at ``host:port`` (or ``ray://host:port``)
+    accepts a connection within :data:`RAY_CONNECT_TIMEOUT` (Ray itself retries for minutes);
+    ``auto`` and ``local`` are left to Ray."""
+    target = address.removeprefix("ray://")
+    host, _, port = target.rpartition(":")
+    if not host or not port.isdigit():
+        return
+    try:
+        with socket.create_connection((host, int(port)), timeout=RAY_CONNECT_TIMEOUT):
+            pass
+    except OSError as err:
+        raise ValueError(f"--ray-address {address}: no Ray cluster answers there ({err}); start one with "
+                         "'ray start --head' or give the address it prints") from None
+
+
 class _Backend:
     """Submit callables and get their results as they complete."""
 
@@ -207,8 +228,13 @@ class _Backend:
             except ImportError as err:
                 raise ValueError("--backend ray needs Ray: pip install 'lc-envs[ray]'") from err
             if not ray.is_initialized():
-                ray.init(address=options.ray_address, ignore_reinit_error=True, log_to_driver=False,
-                         include_dashboard=False, **({} if options.ray_address else {"num_cpus": options.workers}))
+                if options.ray_address:
+                    _check_reachable(options.ray_address)
+                try:
+                    ray.init(address=options.ray_address, ignore_reinit_error=True, log_to_driver=False,
+                             include_dashboard=False, **({} if options.ray_address else {"num_cpus": options.workers}))
+                except ConnectionError as err:
+                    raise ValueError(f"--ray-address {options.ray_address}: {err}") from None
             self._ray = ray
             self._remote = ray.remote(lambda fn, *args: fn(*args))
         elif options.backend == "process" and options.workers > 1:
