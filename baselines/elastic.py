@@ -61,7 +61,7 @@ from baselines.derivatives import link_acceleration_and_jerk, taylor_derivatives
 from baselines.gains import ElasticGains
 from baselines.policy import AnalyticController
 from baselines.torque_loop import SpringTorqueLoop
-from lc_envs.constrained_minimum import ConstrainedMinimizer
+from lc_envs.constrained_minimum import ConstrainedMinimizer, ConstrainedMinimumError
 from lc_envs.potentials import ElasticPotential
 from lc_envs.tasks import energy, kinetic_energy
 
@@ -85,7 +85,12 @@ class ElasticLimitCycleController(AnalyticController):
         self.B = plant.motor_inertia.copy()
         self.potential = ElasticPotential(self.model, self.K, self.eta_d)
         self.minimizer = ConstrainedMinimizer(self.model, self.task.constraint)
-        self.q_bar_d = self.minimizer.solve(self.potential, self.task.q_bar)  # q̄_x(η_d) on this model
+        try:
+            self.q_bar_d = self.minimizer.solve(self.potential, self.task.q_bar)  # q̄_x(η_d) on this model
+        except ConstrainedMinimumError:
+            raise ValueError(f"{self.name}: eta_d={self.eta_d.tolist()} rad has no constrained minimum q̄_x(η_d) on the "
+                             f"submanifold near q̄ = {self.task.q_bar.tolist()}; choose a set point nearer the "
+                             f"environment's η_d = {plant.eta_d.tolist()}") from None
         self.loop = SpringTorqueLoop(self.K, self.B, g.K_tau, g.D_tau, self.dt, g.discretization)
         self.eta = self.eta_d.copy()
         self.eta_dot = np.zeros(len(self.eta_d))
@@ -151,7 +156,12 @@ class ElasticLimitCycleController(AnalyticController):
             self.potential.eta = self.eta_d + s * (eta - self.eta_d)
 
         guess = 2.0 * self.q_bar - self._q_bar_prev
-        return self.minimizer.solve(self.potential, guess, continuation=(along, self.q_bar_d))
+        try:
+            return self.minimizer.solve(self.potential, guess, continuation=(along, self.q_bar_d))
+        except ConstrainedMinimumError as err:
+            raise ConstrainedMinimumError(f"{self.name}: no constrained minimum q̄_x(η) for η = {eta.tolist()} rad, the "
+                                          f"virtual motor driven far from η_d by the observed state (a start far "
+                                          f"from the submanifold, or the observation of another plant?): {err}") from None
 
     def eta_acceleration(self, h_tilde: float, q: np.ndarray, q_bar: np.ndarray) -> np.ndarray:
         """η̈ from (12a)."""

@@ -86,6 +86,10 @@ class SB3Policy:
         if env.observation_space.shape != self.model.observation_space.shape:
             raise ValueError(f"the policy's observations have shape {self.model.observation_space.shape}, the "
                              f"environment's {env.observation_space.shape}: another observation layout")
+        stats = None if self.normalizer is None else np.shape(self.normalizer.obs_rms.mean)
+        if stats is not None and stats != self.model.observation_space.shape:
+            raise ValueError(f"the observation normalization has statistics of shape {stats}, the policy's "
+                             f"observations {self.model.observation_space.shape}: a vecnormalize.pkl of another run")
 
     def reset(self, obs: np.ndarray) -> None:
         """Nothing to initialize: the base controller's state lives in the environment wrapper."""

@@ -7,6 +7,7 @@ at ``RENDER_FPS`` per simulated second whatever the control period, under Gymnas
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 from gymnasium.wrappers import RecordVideo
@@ -31,10 +32,17 @@ def record_video(case: Case, seed: int, directory: Path, camera_name: str = "sid
         raise ValueError("videos need MoviePy: pip install 'lc-envs[eval]'") from None
     from eval.runner import make_policy
 
+    if case.env_kwargs.get("render_mode") not in (None, "rgb_array_list"):
+        raise ValueError(f"case {case.name!r}: a video renders its episode itself (render_mode 'rgb_array_list'); "
+                         f"drop render_mode={case.env_kwargs['render_mode']!r} from its keywords")
     directory.mkdir(parents=True, exist_ok=True)
     name = slug(case.name)
-    env = make_env(case.env_id, render_mode="rgb_array_list", camera_name=camera_name, **case.env_kwargs)
-    env = RecordVideo(env, str(directory), episode_trigger=lambda _: True, name_prefix=name)
+    kwargs = {"camera_name": camera_name, **case.env_kwargs, "render_mode": "rgb_array_list"}
+    env = make_env(case.env_id, **kwargs)
+    with warnings.catch_warnings():
+        # each case writes its own file into the one folder: nothing is overwritten
+        warnings.filterwarnings("ignore", message=".*Overwriting existing videos.*")
+        env = RecordVideo(env, str(directory), episode_trigger=lambda _: True, name_prefix=name)
     try:
         rollout(env, make_policy(case, env), seed)
     finally:

@@ -159,6 +159,7 @@ def test_a_state_mujoco_resets_ends_the_episode_at_the_true_time(env_id, kwargs,
     ("elastic-lc", E, {"alpha": -3.0}, ValueError, "alpha"),
     ("elastic-lc", E, {"z_normalization": "none"}, ValueError, "z_normalization"),
     ("elastic-lc", E, {"eta_d": [0.0, 0.0]}, ValueError, "eta_d"),
+    ("elastic-lc", E, {"eta_d": [3.0, 3.0, 3.0]}, ValueError, "has no constrained minimum"),
 ])
 def test_make_controller(name, env_id, options, error, match):
     with pytest.raises(error, match=match):
