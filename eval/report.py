@@ -59,12 +59,19 @@ def write_run_info(out_dir: Path, scenario: Scenario, seeds: list[int], argv: li
     (out_dir / "run.json").write_text(json.dumps(jsonable(info), indent=2))
 
 
-def _scenario_from_info(info: dict[str, Any]) -> Scenario:
+def _scenario_from_info(info: dict[str, Any], path: Path) -> Scenario:
+    """The scenario a ``run.json`` describes (ValueError naming the file if it describes none)."""
+    if not isinstance(info.get("scenario"), str):
+        raise ValueError(f"{path} names no scenario: not a run description of lc-eval")
     try:
         return get_scenario(info["scenario"])
     except ValueError:  # an ad-hoc run: the cases are in run.json, there are no expectations
+        pass
+    try:
         cases = tuple(Case(**c) for c in info["cases"])
-        return Scenario(name=info["scenario"], description=info.get("description", ""), cases=cases)
+    except (KeyError, TypeError) as err:
+        raise ValueError(f"{path} does not list the cases of its ad-hoc run ({err})") from None
+    return Scenario(name=info["scenario"], description=info.get("description", ""), cases=cases)
 
 
 def load_trajectory(path: Path) -> Trajectory:
@@ -93,7 +100,7 @@ def finish_run(scenario: Scenario, results: list[EpisodeResult], out_dir: Path, 
 
 def summarize_dir(out_dir: Path, plots: bool = True) -> str:
     """Rebuild the summary files (and the plots that need no trajectories, or saved ones) from disk."""
-    scenario = _scenario_from_info(read_run_info(out_dir))
+    scenario = _scenario_from_info(read_run_info(out_dir), out_dir / "run.json")
     by_name = {c.name: c for c in scenario.cases}
     records = read_episodes(out_dir / "episodes.jsonl")
     if not records:

@@ -127,6 +127,10 @@ def test_a_run_directory_whose_records_are_damaged_is_refused(tmp_path, capsys):
     for args in (["--summarize", str(out)], [*_QUICK, "--out", str(out), "--resume"]):
         status, err = _cli(lc_eval.main, args, capsys)
         assert status == 2 and f"{out / 'run.json'} is not valid JSON" in err, err
+    for text, match in (("{}", "names no scenario"), ('{"scenario": "adhoc"}', "does not list the cases")):
+        (out / "run.json").write_text(text)
+        status, err = _cli(lc_eval.main, ["--summarize", str(out)], capsys)
+        assert status == 2 and match in err, err
     (out / "run.json").unlink()
     status, err = _cli(lc_eval.main, [*_QUICK, "--out", str(out), "--resume"], capsys)
     assert status == 2 and "holds episodes but no run.json" in err, err
