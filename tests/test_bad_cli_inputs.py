@@ -296,3 +296,30 @@ def test_a_killed_run_leaves_no_worker_behind(tmp_path):
     proc.wait()
     time.sleep(10)
     assert _session_members(proc.pid) == []
+
+
+@pytest.mark.slow
+def test_an_interrupted_training_exits_cleanly_and_can_be_extended(tmp_path):
+    """SIGINT during lc-train: exit status 130, one line saying where the model is, no
+    traceback; the saved run is extended by --resume."""
+    out = tmp_path / "run"
+    args = [sys.executable, "-m", "train.cli", "--env", F, "--algo", "td3", "--env-kwargs", '{"episode_seconds": 0.2}',
+            "--hyperparams", str(tmp_path / "hp.json"), "--out", str(out), "--quiet"]
+    (tmp_path / "hp.json").write_text(json.dumps({"learning_starts": 50, "batch_size": 16, "eval_freq": 100000,
+                                                  "policy_kwargs": {"net_arch": [8]}}))
+    proc = subprocess.Popen([*args, "--timesteps", "100000"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while not (out / "config.json").exists() and time.time() < deadline:
+        time.sleep(0.2)
+    time.sleep(3.0)  # into the training loop
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130 and "Traceback" not in err and "interrupted; the model so far is saved" in err, err
+    from stable_baselines3 import TD3
+
+    done = TD3.load(out / "model.zip", device="cpu").num_timesteps
+    assert done > 0
+    extended = subprocess.run([*args, "--timesteps", str(done + 20), "--resume"], capture_output=True, text=True,
+                              timeout=300)
+    assert extended.returncode == 0, extended.stderr
+    assert TD3.load(out / "model.zip", device="cpu").num_timesteps == done + 20
