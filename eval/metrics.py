@@ -50,7 +50,8 @@ from eval.trajectory import Trajectory
 from lc_envs.orbit import ReferenceOrbit
 from lc_envs.schedule import EnergySchedule
 
-__all__ = ["FINAL_WINDOW", "METRIC_NAMES", "METRIC_UNITS", "episode_metrics", "oscillation_period_amplitude"]
+__all__ = ["FINAL_WINDOW", "METRIC_DEFINITIONS", "METRIC_NAMES", "METRIC_UNITS", "NULL_REASONS", "episode_metrics",
+           "null_reason", "oscillation_period_amplitude"]
 
 FINAL_WINDOW = 0.2
 ENERGY_TOL_REL, ENERGY_TOL_ABS, CONSTRAINT_TOL = 0.05, 0.005, 5e-3
@@ -62,10 +63,51 @@ METRIC_NAMES = ("energy_rmse", "H_final_mean", "constraint_rmse", "convergence_t
                 "motor_work_pos", "peak_torque", "motor_power_final", "ke_constraint_settle_time", "orbit_error",
                 "period", "amplitude", "floquet_max", "cycle_reached")
 #: the unit of each metric, for table headers
-METRIC_UNITS = {"energy_rmse": "J", "H_final_mean": "J", "constraint_rmse": "m, rad", "convergence_time": "s",
+METRIC_UNITS = {"energy_rmse": "J", "H_final_mean": "J", "constraint_rmse": "units of x", "convergence_time": "s",
                 "torque_sq_integral": "N² m² s", "motor_work_pos": "J", "peak_torque": "N m", "motor_power_final": "W",
                 "ke_constraint_settle_time": "s", "orbit_error": "rad", "period": "s", "amplitude": "rad",
                 "floquet_max": "–", "cycle_reached": "–"}
+
+
+#: one line per metric, for the legends of the tables (the module docstring has the details)
+METRIC_DEFINITIONS = {
+    "cycle_reached": "fraction of episodes that reached the limit cycle: oscillating, |H_final_mean − H_d| ≤ 5 % H_d "
+                     "and constraint_rmse ≤ 1e-3 over the final window",
+    "energy_rmse": "RMS of H − H_d over the final window (the last 20 % of the episode)",
+    "H_final_mean": "mean of H over the final window",
+    "constraint_rmse": "RMS of ‖x‖ over the final window, in the units of the plant's constraint coordinates",
+    "orbit_error": "RMS over the final window of the phase-free distance of (q, q̇) to the desired orbit",
+    "period": "period of the oscillation in the final window",
+    "amplitude": "half the peak-to-peak range of the oscillating coordinate in the final window",
+    "floquet_max": "largest non-trivial Floquet multiplier magnitude of the closed loop (< 1: the cycle attracts)",
+    "convergence_time": "time after which |H − H_d| ≤ max(5 % H_d, 5 mJ) and ‖x‖ ≤ 5e-3 hold to the end",
+    "torque_sq_integral": "∫ ‖u‖² dt of the applied torques",
+    "motor_work_pos": "∫ max(0, uᵀω) dt, the motors' positive work",
+    "motor_power_final": "mean positive motor power over the final window",
+    "peak_torque": "largest applied torque",
+    "ke_constraint_settle_time": "time after which ½ ẋᵀΛxẋ stays below 1 % of its peak",
+}
+#: why a metric is null in an episode that did not diverge (floquet_max carries its own reason)
+NULL_REASONS = {
+    "period": "no oscillation in the final window",
+    "amplitude": "no oscillation in the final window",
+    "orbit_error": "no reference orbit at the final H_d",
+    "convergence_time": "not within the tolerances at the end of the episode",
+    "ke_constraint_settle_time": "the constraint-space kinetic energy is above 1 % of its peak at the end",
+}
+
+
+def null_reason(metric: str, metrics: dict[str, Any]) -> str | None:
+    """Why ``metric`` is null in one episode's ``metrics`` (None if it is not null)."""
+    if metrics.get(metric) is not None:
+        return None
+    if metrics.get("diverged"):
+        return "the episode diverged"
+    if metric == "floquet_max":
+        return (metrics.get("floquet_check") or {}).get("reason", "no reason recorded")
+    if metric in ("period", "amplitude") and metrics.get("orbit_error") is None:
+        return NULL_REASONS["orbit_error"]
+    return NULL_REASONS.get(metric, "undefined for this episode")
 
 
 def _window(t: np.ndarray, start: float, stop: float) -> np.ndarray:

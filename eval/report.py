@@ -39,7 +39,7 @@ from eval.plots import (
 from eval.records import jsonable, read_episodes, read_run_info, run_identity, versions
 from eval.runner import EpisodeResult
 from eval.scenarios import Case, Scenario, get_scenario
-from eval.summary import evaluate_expectations, phase_table, summarize, summary_table
+from eval.summary import evaluate_expectations, legend, phase_table, summarize, summary_table
 from eval.trajectory import SERIES, Trajectory
 
 __all__ = ["finish_run", "summarize_dir", "write_run_info"]
@@ -117,7 +117,7 @@ def summarize_dir(out_dir: Path, plots: bool = True) -> str:
 def _summary_markdown(scenario: Scenario, summary, checks, ci: bool, header: bool = True) -> str:
     parts = [f"# lc-eval: {scenario.name}", "", scenario.description, ""] if header else []
     parts += ["Mean ± std over seeds" + (" [95 % bootstrap CI]" if ci else "") + "; final window = last 20 %.", "",
-             summary_table(summary, ci=ci), ""]
+             summary_table(summary, ci=ci), "", legend(summary), ""]
     phases = phase_table(summary, ci=ci)
     if phases:
         parts += ["Per phase (final 20 % of each constant-H_d segment):", "", phases, ""]

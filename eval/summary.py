@@ -11,14 +11,16 @@ from typing import Any
 
 import numpy as np
 
-from eval.metrics import METRIC_NAMES, METRIC_UNITS
+from eval.metrics import METRIC_DEFINITIONS, METRIC_NAMES, METRIC_UNITS, null_reason
+from lc_envs.registration import PLANTS, plant_id
 
-__all__ = ["PHASE_METRICS", "TABLE_METRICS", "evaluate_expectations", "phase_table", "stats", "summarize", "summary_table"]
+__all__ = ["PHASE_METRICS", "TABLE_METRICS", "evaluate_expectations", "legend", "phase_table", "stats", "summarize",
+           "summary_table"]
 
 BOOTSTRAP_RESAMPLES = 2000
 CONFIDENCE = 0.95
 
-TABLE_METRICS = ("energy_rmse", "H_final_mean", "constraint_rmse", "orbit_error", "period", "amplitude",
+TABLE_METRICS = ("cycle_reached", "energy_rmse", "H_final_mean", "constraint_rmse", "orbit_error", "period", "amplitude",
                  "floquet_max", "convergence_time", "motor_work_pos", "motor_power_final", "peak_torque")
 PHASE_METRICS = ("energy_rmse", "H_final_mean", "constraint_rmse", "orbit_error", "motor_power_final")
 
@@ -55,8 +57,16 @@ def summarize(records: Sequence[dict[str, Any]], case_order: Sequence[str] | Non
             entries = [r["metrics"]["phases"][k] for r in finished]
             phases.append({"H_d": entries[0]["H_d"], "start": entries[0]["start"], "stop": entries[0]["stop"],
                            **{m: stats([e.get(m) for e in entries]) for m in PHASE_METRICS}})
+        nulls: dict[str, dict[str, int]] = {}
+        for name in METRIC_NAMES:
+            for r in recs:
+                reason = null_reason(name, r["metrics"])
+                if reason is not None and not r["metrics"].get("diverged"):  # diverged: counted on their own
+                    nulls.setdefault(name, {}).setdefault(reason, 0)
+                    nulls[name][reason] += 1
         summary[case] = {
             "env": recs[0]["env"], "controller": recs[0]["controller"], "episodes": len(recs),
+            "nulls": nulls,
             "seeds": [r["seed"] for r in recs], "diverged": sum(bool(r["metrics"].get("diverged")) for r in recs),
             "env_kwargs": recs[0].get("env_kwargs", {}), "controller_kwargs": recs[0].get("controller_kwargs", {}),
             "metrics": metrics, "phases": phases,
@@ -90,6 +100,25 @@ def summary_table(summary: dict[str, dict[str, Any]], metrics: Sequence[str] = T
     for case, s in summary.items():
         cells = [fmt(s["metrics"][m], ci) for m in metrics]
         lines.append(f"| {case} | {s['controller']} | {s['episodes']} | {s['diverged']} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def legend(summary: dict[str, dict[str, Any]], metrics: Sequence[str] = TABLE_METRICS) -> str:
+    """What the table's columns mean, the units of x on each plant, and why each null ("–") is null."""
+    lines = ["Columns (a diverged episode has no metrics; it counts in *diverged*):", "",
+             *(f"- {m}: {METRIC_DEFINITIONS[m]}" for m in metrics if m in METRIC_DEFINITIONS), ""]
+    units = {}
+    for s in summary.values():
+        try:
+            units[s["env"]] = PLANTS[plant_id(s["env"])].constraint_unit
+        except ValueError:  # a plant not declared in this process
+            continue
+    if units:
+        lines.append("Units of x: " + "; ".join(f"{unit} on {env}" for env, unit in units.items()) + ".")
+    nulls = [f"- {case}, {m}: " + "; ".join(f"{reason} ({n} of {s['episodes']})" for reason, n in s["nulls"][m].items())
+             for case, s in summary.items() for m in metrics if m in s.get("nulls", {})]
+    if nulls:
+        lines += ["", "Why a value is null (–):", "", *nulls]
     return "\n".join(lines)
 
 

@@ -60,6 +60,7 @@ ELASTIC_ARM_PLANT = Plant(
                 "obs-noise"),
     residual_base="elastic-lc",
     residual_scale={"motor": 20.0, "link": 5.0},
+    constraint_unit="m, rad",
 )
 
 FRICTION_ARM_PLANT = Plant(

@@ -53,6 +53,8 @@ class Plant:
         residual_scale: default residual scale [N m] at |a| = 1, by where the residual acts:
             ``"motor"`` (added to the motor torques) and ``"link"`` (added to the base's link torque).
         residual_max_episode_steps: agent steps of a residual episode at its default keywords.
+        constraint_unit: the units of the constraint coordinates x, for tables (``"rad"`` for
+            joint couplings, ``"m, rad"`` for a position and an angle).
     """
 
     id: str
@@ -64,6 +66,7 @@ class Plant:
     residual_base: str | None = None
     residual_scale: Mapping[str, float] = dataclasses.field(default_factory=dict)
     residual_max_episode_steps: int = 1_000
+    constraint_unit: str = "rad"
 
     def __post_init__(self):
         if not isinstance(self.id, str) or "/" not in self.id or not self.id.rsplit("-v", 1)[-1].isdigit():

@@ -31,6 +31,12 @@ def test_lc_eval_adhoc_run_writes_episodes_summary_and_plots(tmp_path):
     assert stats["n"] == 2 and stats["mean"] is not None and stats["std"] is not None
     md = (out / "summary.md").read_text()
     assert "| friction-lc | friction-lc | 2 |" in md
+    # the table explains itself: its columns, the units of x on this arm, the reason of every null
+    assert "cycle_reached |" in md and "- energy_rmse: RMS of H − H_d" in md
+    assert "Units of x: rad on lc_envs/FrictionArm-v0." in md
+    nulls = [(case, m) for case, s in summary["cases"].items() for m, st in s["metrics"].items()
+             if m in ("floquet_max", "period", "convergence_time") and st["n"] < s["episodes"]]
+    assert nulls and all(f"- {case}, {m}: " in md for case, m in nulls)
     assert "| friction-lc |" in proc.stdout  # the table is printed
     for name in ("friction-lc.png", "rigid-lc.png", "energy.png"):
         assert (out / "plots" / name).stat().st_size > 10_000
