@@ -1,4 +1,4 @@
-"""Retrain the shipped policies of ``policies/`` from their seeds.
+"""Retrain the shipped policies of ``eval/policies/`` from their seeds.
 
     python benchmarks/train_designs.py [--only NAME ...] [--parallel 2] [--out policies]
 

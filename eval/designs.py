@@ -3,7 +3,7 @@ policies they use.
 
 A design is an analytic controller with its options (``<controller>+adaptation``: with its
 model corrected online from the measured energy balance, :mod:`baselines.adaptation`), or a
-policy trained with ``lc-train`` and shipped in ``policies/<name>`` (:data:`POLICIES`: how
+policy trained with ``lc-train`` and shipped in ``eval/policies/<name>`` (:data:`POLICIES`: how
 each was trained; the command ``python benchmarks/train_designs.py`` retrains them all from
 their seeds). Every design sees only what a robot's controller measures (the observation
 contract of :mod:`baselines.residual`); docs/designs.md has the evidence for the forms below.
@@ -41,8 +41,8 @@ from lc_envs.registration import residual_id
 
 __all__ = ["ANALYTIC_DESIGNS", "ELASTIC_RESIDUAL_TRIED", "LEARNED_DESIGNS", "POLICIES", "POLICY_DIR", "PolicySpec"]
 
-#: the shipped policies (a source checkout's ``policies/`` folder)
-POLICY_DIR = Path(__file__).resolve().parents[1] / "policies"
+#: the shipped policies (package data: there in a source checkout and in an installed wheel alike)
+POLICY_DIR = Path(__file__).resolve().parent / "policies"
 
 
 @dataclass(frozen=True)

@@ -308,12 +308,16 @@ def run_cases(cases: Sequence[Case], seeds: Sequence[int], out_dir: Path, option
     backend = _Backend(options)
     steps = {c.name: episode_steps(c) for c in todo_cases}
     try:
-        with tqdm(total=sum(steps[c.name] for c, _ in todo), unit="step", unit_scale=True,
-                  disable=not options.show_progress, dynamic_ncols=True) as bar, EpisodeLog(path, existing) as log:
+        # the Floquet estimates first, a phase of its own: its time is not the episodes' steps
+        with tqdm(total=len(needs_floquet), desc="Floquet estimates", unit="case", dynamic_ncols=True,
+                  disable=not options.show_progress or not needs_floquet) as bar:
             for (case, _), value in backend.map_unordered(case_floquet, [(c, seeds[0]) for c in needs_floquet]):
                 floquet[case.name] = value
                 shown = value["floquet_max"]
-                bar.set_postfix_str(f"floquet {case.name}: {shown if shown is None else round(shown, 4)}")
+                bar.set_postfix_str(f"{case.name}: {shown if shown is None else round(shown, 4)}")
+                bar.update(1)
+        with tqdm(total=sum(steps[c.name] for c, _ in todo), desc="episodes", unit="step", unit_scale=True,
+                  disable=not options.show_progress, dynamic_ncols=True) as bar, EpisodeLog(path, existing) as log:
             args = [(c, s, floquet.get(c.name), save_dir) for c, s in todo]
             live = backend.serial or backend.progress_queue is not None
             backend.follow_progress(bar.update)

@@ -159,7 +159,7 @@ def _designs(name: str, env_id: str) -> Scenario:
     designs = ", ".join([d for d, *_ in ANALYTIC_DESIGNS[env_id]] + [d for d, _ in LEARNED_DESIGNS[env_id]])
     return Scenario(name=name, description=(
         f"The designs compared on {arm}: {designs}, under {conditions}; 5 seeded random starts never used in "
-        f"training, 10 s; the learned designs are the shipped policies/ (benchmarks/train_designs.py)"),
+        f"training, 10 s; the learned designs are the shipped eval/policies/ (benchmarks/train_designs.py)"),
         cases=tuple(cases), episodes=5, first_seed=DESIGN_FIRST_SEED)
 
 
