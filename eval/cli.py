@@ -59,7 +59,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=_positive, default=1, help="parallel episodes (local processes or Ray tasks)")
     p.add_argument("--backend", choices=("process", "ray"), default="process", help="where parallel episodes run")
     p.add_argument("--ray-address", default=None, help="address of a running Ray cluster (--backend ray)")
-    p.add_argument("--no-floquet", action="store_true", help="skip the Floquet multipliers (floquet_max = null)")
+    p.add_argument("--no-floquet", action="store_true",
+                   help="skip the Floquet multipliers and the contraction rate (both null)")
     p.add_argument("--resume", action="store_true", help="keep the episodes already in DIR and run the rest")
     p.add_argument("--save-trajectories", action="store_true", help="write each episode's time series as .npz")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")

@@ -29,6 +29,16 @@ cause of estimates that changed with the settling time: 0.11 and 4.0 for the sam
    return k (the unperturbed run's returns x*_k) gives its decay rate per period, which
    must agree with ``floquet_max`` within ``DECAY_TOLERANCE``; otherwise None with the reason.
 
+Where the multiplier does not exist (a return map that is not differentiable), the rate of
+convergence still does: the **contraction rate** (``FloquetResult.contraction``) follows
+finite perturbations (``CONTRACTION_DIRECTIONS`` seeded random directions at each of the
+``CONTRACTION_SIZES``) over ``DECAY_RETURNS`` periods and fits the decay per period of each
+(log‖x_k − x*_k‖ against the return k, the first return left out as the transient of the
+fast modes when enough returns remain). The rate is the median over the perturbations, and
+its evidence (``contraction_check``) the rate of each, their range and the count; it is
+None, with the reason, when fewer than ``CONTRACTION_MIN_RATES`` perturbations could be
+followed over two returns. On a smooth orbit it agrees with ``floquet_max`` (tested).
+
 The estimate is computed at the final H_d of a case after letting the closed loop settle
 without pushes or observation noise; it is None when no oscillation is sustained.
 
@@ -47,7 +57,8 @@ import numpy as np
 
 from baselines.residual import ResidualEnv
 
-__all__ = ["DELTAS", "FloquetResult", "closed_loop_floquet", "return_map_jacobian"]
+__all__ = ["CONTRACTION_SIZES", "DELTAS", "FloquetResult", "closed_loop_floquet", "contraction_rate",
+           "return_map_jacobian"]
 
 #: perturbation sizes of the two Jacobians (state units: rad, rad/s)
 DELTAS = (1e-3, 3e-3)
@@ -59,6 +70,15 @@ DECAY_RETURNS = 8
 DECAY_TOLERANCE = 0.05
 #: returns whose deviation fell below this fraction of the start are noise, not decay
 DECAY_FLOOR = 1e-6
+#: the finite perturbations of the contraction rate: sizes (state units: rad, rad/s), seeded
+#: random directions per size, and the fewest followed perturbations that give a rate
+CONTRACTION_SIZES = (5e-3, 1e-2)
+CONTRACTION_DIRECTIONS = 2
+CONTRACTION_MIN_RATES = 3
+#: a followed perturbation that has shrunk below this fraction of its size is at the level of
+#: what the closed loop itself scatters between returns (the section's interpolation, the
+#: controllers' solver tolerances; about 1e-2 of a 2e-3 perturbation on ElasticArm), not decaying
+CONTRACTION_FLOOR = 0.01
 
 
 @dataclass
@@ -70,6 +90,9 @@ class FloquetResult:
     period: float
     jacobian: np.ndarray
     check: dict[str, Any] = field(default_factory=dict)
+    #: the contraction per period of finite perturbations (None with the reason in its check)
+    contraction: float | None = None
+    contraction_check: dict[str, Any] = field(default_factory=dict)
 
     @property
     def max_magnitude(self) -> float:
@@ -146,9 +169,20 @@ def _decay_rate(set_state, step, section, x_star, direction, dt, period_guess) -
                            DECAY_RETURNS)
     if reference is None or perturbed is None:
         return None
+    return _fitted_rate(perturbed, reference, DECAY_FLOOR * DECAY_SIZE, skip_transient=False)
+
+
+def _fitted_rate(perturbed, reference, floor: float, skip_transient: bool) -> float | None:
+    """exp of the least-squares slope of log‖x_k − x*_k‖ over the returns k before the
+    deviation falls below ``floor`` (without the first return, where ``skip_transient`` and
+    at least three remain); None with fewer than two usable returns."""
     distance = np.array([np.linalg.norm(p[0] - r[0]) for p, r in zip(perturbed, reference, strict=True)])
-    usable = np.flatnonzero(distance > DECAY_FLOOR * DECAY_SIZE)
+    usable = np.flatnonzero(distance > floor)
+    if len(usable) == 0:
+        return None
     usable = usable[: np.argmax(np.diff(np.append(usable, -1)) != 1) + 1]  # the first unbroken run of returns
+    if skip_transient and len(usable) >= 4 and usable[0] == 0:
+        usable = usable[1:]
     if len(usable) < 2:
         return None
     k = usable + 1.0
@@ -156,9 +190,37 @@ def _decay_rate(set_state, step, section, x_star, direction, dt, period_guess) -
     return float(np.exp(slope))
 
 
-def checked_floquet(set_state, step, section, x_star, dt, period_guess) -> FloquetResult | None:
+def contraction_rate(set_state, step, section, x_star, dt, period_guess) -> tuple[float | None, dict[str, Any]]:
+    """The contraction per period of finite perturbations of x* (module docstring): the
+    median rate and its evidence, or None and the reason."""
+    reference = _crossings(set_state, step, section, x_star, dt, period_guess, DECAY_RETURNS)
+    if reference is None:
+        return None, {"reason": "the unperturbed loop does not return to the section"}
+    rng = np.random.default_rng(0)  # the same directions for every case
+    entries = []
+    for size in CONTRACTION_SIZES:
+        for _ in range(CONTRACTION_DIRECTIONS):
+            direction = rng.standard_normal(len(x_star))
+            perturbed = _crossings(set_state, step, section, x_star + size * direction / np.linalg.norm(direction),
+                                   dt, period_guess, DECAY_RETURNS)
+            rate = None if perturbed is None else _fitted_rate(perturbed, reference, CONTRACTION_FLOOR * size,
+                                                               skip_transient=True)
+            entries.append({"size": size, "rate": rate})
+    rates = [e["rate"] for e in entries if e["rate"] is not None]
+    check: dict[str, Any] = {"returns": DECAY_RETURNS, "perturbations": entries, "n": len(rates),
+                             "min": min(rates, default=None), "max": max(rates, default=None), "reason": None}
+    if len(rates) < CONTRACTION_MIN_RATES:
+        check["reason"] = (f"only {len(rates)} of {len(entries)} finite perturbations could be followed over two "
+                           "returns (they left the cycle or decayed into the noise at once)")
+        return None, check
+    return float(np.median(rates)), check
+
+
+def checked_floquet(set_state, step, section, x_star, dt, period_guess, contraction: bool = True
+                    ) -> FloquetResult | None:
     """Multipliers at ``DELTAS[0]``, checked against ``DELTAS[1]`` and against the decay of a
-    perturbation (module docstring); None if the closed loop does not return to the section."""
+    perturbation (module docstring), and with ``contraction`` the contraction rate of finite
+    perturbations; None if the closed loop does not return to the section."""
     results = [return_map_jacobian(set_state, step, section, x_star, dt, period_guess, d) for d in DELTAS]
     if any(r is None for r in results):
         return None
@@ -184,6 +246,11 @@ def checked_floquet(set_state, step, section, x_star, dt, period_guess) -> Floqu
                 f"the decay of a perturbation, {rate:.3g} per period, disagrees with the largest multiplier "
                 f"{largest[0]:.3g}"))
     first.check = check
+    if contraction:
+        first.contraction, first.contraction_check = contraction_rate(set_state, step, section, x_star, dt,
+                                                                      period_guess)
+    else:
+        first.contraction_check = {"reason": "not computed"}
     return first
 
 
@@ -245,14 +312,15 @@ def _residual(env) -> ResidualEnv | None:
     return env.unwrapped if isinstance(env.unwrapped, ResidualEnv) else None
 
 
-def closed_loop_floquet(env, policy, settle_seconds: float, seed: int = 0,
-                        min_amplitude: float = 1e-3) -> FloquetResult | None:
+def closed_loop_floquet(env, policy, settle_seconds: float, seed: int = 0, min_amplitude: float = 1e-3,
+                        contraction: bool = True) -> FloquetResult | None:
     """Checked Floquet multipliers of ``policy`` in the lc_envs environment ``env`` (see the module docstring).
 
     ``env`` should have a constant H_d, no pushes and no observation noise, and no step limit
     short of the settling and the return maps, counted in control ticks (e.g.
-    ``max_episode_steps=-1``). None when the closed loop does not sustain an oscillation. A
-    residual wrapper's ``action_repeat`` is set to 1 while the estimate runs, the policy's
+    ``max_episode_steps=-1``). None when the closed loop does not sustain an oscillation.
+    ``contraction`` also estimates the contraction rate of finite perturbations. A
+    residual environment's ``action_repeat`` is set to 1 while the estimate runs, the policy's
     action held for as many ticks instead (the same motion, section crossings resolved to the
     control tick rather than interpolated between agent steps 10 ms apart: docs/harness.md).
     """
@@ -266,13 +334,13 @@ def closed_loop_floquet(env, policy, settle_seconds: float, seed: int = 0,
     if hold > 1:
         residual.action_repeat = 1
     try:
-        return _settled_floquet(env, policy, seed, orbit, settle_seconds, min_amplitude, hold)
+        return _settled_floquet(env, policy, seed, orbit, settle_seconds, min_amplitude, hold, contraction)
     finally:
         if hold > 1:
             residual.action_repeat = hold
 
 
-def _settled_floquet(env, policy, seed, orbit, settle_seconds, min_amplitude, hold) -> FloquetResult | None:
+def _settled_floquet(env, policy, seed, orbit, settle_seconds, min_amplitude, hold, contraction) -> FloquetResult | None:
     plant = env.unwrapped.plant
     loop = _ClosedLoop(env, policy, seed, hold)
     q_slice = loop.slices["q"]
@@ -301,4 +369,4 @@ def _settled_floquet(env, policy, seed, orbit, settle_seconds, min_amplitude, ho
         return None
     x_star = loop.state()
     loop.freeze()
-    return checked_floquet(loop.set_state, loop.step, section, x_star, dt, orbit.period)
+    return checked_floquet(loop.set_state, loop.step, section, x_star, dt, orbit.period, contraction)

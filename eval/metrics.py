@@ -29,6 +29,12 @@ for the per-phase metrics). Units in brackets.
   (:mod:`eval.floquet`), computed once per case and copied into each of its episodes, and
   ``floquet_check``: its evidence (the largest multiplier at two perturbation sizes, the
   decay rate of a followed perturbation, passed, and the reason where floquet_max is null).
+- ``contraction_rate``: the contraction per period of finite perturbations of the settled
+  cycle (:mod:`eval.floquet`: the median over seeded directions and two sizes, followed over
+  several periods), computed once per case like ``floquet_max`` and defined where the return
+  map is not differentiable (Coulomb friction); ``contraction_check``: the rate of each
+  perturbation, their range and count, and the reason where it is null. On a smooth orbit it
+  agrees with ``floquet_max``.
 - ``cycle_reached`` (1 or 0; its mean over seeds is a success fraction): the episode did not
   diverge, the arm oscillates (``period`` is not null) and over the final window
   |H_final_mean − H_d| ≤ 5 % H_d and constraint_rmse ≤ 1e-3 (``CYCLE_ENERGY_TOL``,
@@ -61,12 +67,12 @@ CYCLE_ENERGY_TOL, CYCLE_CONSTRAINT_TOL = 0.05, 1e-3
 #: scalar metrics every episode has (null where undefined)
 METRIC_NAMES = ("energy_rmse", "H_final_mean", "constraint_rmse", "convergence_time", "torque_sq_integral",
                 "motor_work_pos", "peak_torque", "motor_power_final", "ke_constraint_settle_time", "orbit_error",
-                "period", "amplitude", "floquet_max", "cycle_reached")
+                "period", "amplitude", "floquet_max", "contraction_rate", "cycle_reached")
 #: the unit of each metric, for table headers
 METRIC_UNITS = {"energy_rmse": "J", "H_final_mean": "J", "constraint_rmse": "units of x", "convergence_time": "s",
                 "torque_sq_integral": "N² m² s", "motor_work_pos": "J", "peak_torque": "N m", "motor_power_final": "W",
                 "ke_constraint_settle_time": "s", "orbit_error": "rad", "period": "s", "amplitude": "rad",
-                "floquet_max": "–", "cycle_reached": "–"}
+                "floquet_max": "–", "contraction_rate": "–", "cycle_reached": "–"}
 
 
 #: one line per metric, for the legends of the tables (the module docstring has the details)
@@ -80,6 +86,8 @@ METRIC_DEFINITIONS = {
     "period": "period of the oscillation in the final window",
     "amplitude": "half the peak-to-peak range of the oscillating coordinate in the final window",
     "floquet_max": "largest non-trivial Floquet multiplier magnitude of the closed loop (< 1: the cycle attracts)",
+    "contraction_rate": "what is left per period of a finite perturbation of the cycle (median over perturbations; "
+                        "< 1: the cycle attracts; defined where floquet_max is not)",
     "convergence_time": "time after which |H − H_d| ≤ max(5 % H_d, 5 mJ) and ‖x‖ ≤ 5e-3 hold to the end",
     "torque_sq_integral": "∫ ‖u‖² dt of the applied torques",
     "motor_work_pos": "∫ max(0, uᵀω) dt, the motors' positive work",
@@ -103,8 +111,9 @@ def null_reason(metric: str, metrics: dict[str, Any]) -> str | None:
         return None
     if metrics.get("diverged"):
         return "the episode diverged"
-    if metric == "floquet_max":
-        return (metrics.get("floquet_check") or {}).get("reason", "no reason recorded")
+    if metric in ("floquet_max", "contraction_rate"):
+        check = metrics.get("floquet_check" if metric == "floquet_max" else "contraction_check") or {}
+        return check.get("reason") or "no reason recorded"
     if metric in ("period", "amplitude") and metrics.get("orbit_error") is None:
         return NULL_REASONS["orbit_error"]
     return NULL_REASONS.get(metric, "undefined for this episode")
@@ -144,7 +153,7 @@ def episode_metrics(traj: Trajectory, orbits: dict[float, ReferenceOrbit] | None
     Args:
         traj: the recorded episode.
         orbits: reference orbit per H_d value of the schedule (orbit metrics are null without).
-        floquet: the case's ``floquet_max`` and ``floquet_check``, copied into the metrics
+        floquet: the case's ``floquet_max``, ``contraction_rate`` and their checks, copied into the metrics
             (null without).
     """
     orbits = orbits or {}
@@ -161,6 +170,8 @@ def episode_metrics(traj: Trajectory, orbits: dict[float, ReferenceOrbit] | None
     floquet = floquet or {}
     out["floquet_max"] = floquet.get("floquet_max")
     out["floquet_check"] = floquet.get("floquet_check", {"reason": "not computed in this run"})
+    out["contraction_rate"] = floquet.get("contraction_rate")
+    out["contraction_check"] = floquet.get("contraction_check", {"reason": "not computed in this run"})
     tol_h = np.maximum(ENERGY_TOL_REL * traj.H_d, ENERGY_TOL_ABS)
     ok = (np.abs(traj.H - traj.H_d) <= tol_h) & (np.linalg.norm(traj.x, axis=1) <= CONSTRAINT_TOL)
     out["convergence_time"] = _last_violation_time(t, ok)
@@ -184,7 +195,8 @@ def episode_metrics(traj: Trajectory, orbits: dict[float, ReferenceOrbit] | None
                                  and abs(out["H_final_mean"] - h_d_final) <= CYCLE_ENERGY_TOL * h_d_final
                                  and out["constraint_rmse"] <= CYCLE_CONSTRAINT_TOL)
     if out["diverged"]:  # values of the part before the divergence would pass for the episode's
-        kept = ("diverged", "truncation_reason", "cycle_reached", "floquet_max", "floquet_check")
+        kept = ("diverged", "truncation_reason", "cycle_reached", "floquet_max", "floquet_check", "contraction_rate",
+                "contraction_check")
         out = {k: (v if k in kept else None) for k, v in out.items()}
         out["phases"] = []
     return out

@@ -127,8 +127,8 @@ def run_episode(case: Case, seed: int, floquet: dict[str, Any] | None, progress:
 
 
 def case_floquet(case: Case, seed: int) -> dict[str, Any]:
-    """``floquet_max`` and ``floquet_check`` of a case at its final H_d, from a settled run
-    without pushes or noise (:mod:`eval.floquet`); floquet_max is None with a reason where no
+    """``floquet_max``, ``contraction_rate`` and their checks of a case at its final H_d, from a
+    settled run without pushes or noise (:mod:`eval.floquet`); each is None with a reason where no
     oscillation is sustained or the estimate fails its checks."""
     from eval.floquet import closed_loop_floquet
 
@@ -136,7 +136,7 @@ def case_floquet(case: Case, seed: int) -> dict[str, Any]:
     h_d = plant.task.schedule.values[-1]
     settle = min(plant.config.episode_seconds, FLOQUET_SETTLE_SECONDS)
     if h_d <= 0.0:
-        return {"floquet_max": None, "floquet_check": {"reason": "H_d = 0: an equilibrium, no cycle"}}
+        return _no_rate("H_d = 0: an equilibrium, no cycle")
     kwargs = {**case.env_kwargs, "H_d": h_d, "pushes": None, "obs_noise": 0.0, "episode_seconds": settle + 1e4}
     env = make_env(case.env_id, **kwargs)
     try:
@@ -144,8 +144,18 @@ def case_floquet(case: Case, seed: int) -> dict[str, Any]:
     finally:
         env.close()
     if result is None:
-        return {"floquet_max": None, "floquet_check": {"reason": "no oscillation sustained after settling"}}
-    return {"floquet_max": result.floquet_max, "floquet_check": result.check}
+        return _no_rate("no oscillation sustained after settling")
+    return {"floquet_max": result.floquet_max, "floquet_check": result.check,
+            "contraction_rate": result.contraction, "contraction_check": result.contraction_check}
+
+
+#: the metrics a case's Floquet estimate gives every one of its episodes
+FLOQUET_KEYS = ("floquet_max", "floquet_check", "contraction_rate", "contraction_check")
+
+
+def _no_rate(reason: str) -> dict[str, Any]:
+    return {"floquet_max": None, "floquet_check": {"reason": reason},
+            "contraction_rate": None, "contraction_check": {"reason": reason}}
 
 
 def episode_steps(case: Case) -> int:
@@ -300,7 +310,7 @@ def run_cases(cases: Sequence[Case], seeds: Sequence[int], out_dir: Path, option
     done = {(r["case"], r["seed"]) for r in existing if r["case"] in by_name}
     results = [EpisodeResult(by_name[r["case"]], r["seed"], r, None) for r in existing if r["case"] in by_name]
     todo = [(c, s) for c in cases for s in seeds if (c.name, s) not in done]
-    floquet = {r["case"]: {k: r["metrics"].get(k) for k in ("floquet_max", "floquet_check")} for r in existing}
+    floquet = {r["case"]: {k: r["metrics"].get(k) for k in FLOQUET_KEYS} for r in existing}
     todo_cases = [by_name[name] for name in dict.fromkeys(c.name for c, _ in todo)]
     needs_floquet = [c for c in todo_cases if c.name not in floquet] if options.floquet else []
     save_dir = str(out_dir / "trajectories") if options.save_trajectories else None
@@ -313,8 +323,9 @@ def run_cases(cases: Sequence[Case], seeds: Sequence[int], out_dir: Path, option
                   disable=not options.show_progress or not needs_floquet) as bar:
             for (case, _), value in backend.map_unordered(case_floquet, [(c, seeds[0]) for c in needs_floquet]):
                 floquet[case.name] = value
-                shown = value["floquet_max"]
-                bar.set_postfix_str(f"{case.name}: {shown if shown is None else round(shown, 4)}")
+                shown = {k: value[k] if value[k] is None else round(value[k], 4)
+                         for k in ("floquet_max", "contraction_rate")}
+                bar.set_postfix_str(f"{case.name}: {shown}")
                 bar.update(1)
         with tqdm(total=sum(steps[c.name] for c, _ in todo), desc="episodes", unit="step", unit_scale=True,
                   disable=not options.show_progress, dynamic_ncols=True) as bar, EpisodeLog(path, existing) as log:

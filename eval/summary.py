@@ -21,7 +21,7 @@ BOOTSTRAP_RESAMPLES = 2000
 CONFIDENCE = 0.95
 
 TABLE_METRICS = ("cycle_reached", "energy_rmse", "H_final_mean", "constraint_rmse", "orbit_error", "period", "amplitude",
-                 "floquet_max", "convergence_time", "motor_work_pos", "motor_power_final", "peak_torque")
+                 "floquet_max", "contraction_rate", "convergence_time", "motor_work_pos", "motor_power_final", "peak_torque")
 PHASE_METRICS = ("energy_rmse", "H_final_mean", "constraint_rmse", "orbit_error", "motor_power_final")
 
 

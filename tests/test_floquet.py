@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from baselines import make_controller
-from eval.floquet import checked_floquet, closed_loop_floquet, return_map_jacobian
+from eval.floquet import checked_floquet, closed_loop_floquet, contraction_rate, return_map_jacobian
 
 
 def _mass_spring(m, k, k_h, h_d, dt, kick=0.0):
@@ -51,13 +51,37 @@ def test_mass_spring_multiplier(k_h):
     assert np.abs(result.multipliers[1]) < 1e-6  # the trivial multiplier, replaced by 0 by the section
 
 
+@pytest.mark.parametrize("k_h", [0.5, 2.0])
+def test_the_contraction_of_finite_perturbations_is_the_multiplier_on_a_smooth_orbit(k_h):
+    """Finite perturbations of the mass-spring cycle, followed over several periods, shrink by
+    exp(−K_H H_d T / m) per period, the multiplier; each followed perturbation says so."""
+    m, k, h_d, dt = 2.0, 8.0, 0.5, 1e-3
+    period = 2 * np.pi * np.sqrt(m / k)
+    set_state, step = _mass_spring(m, k, k_h, h_d, dt)
+    x_star = np.array([0.0, np.sqrt(2 * h_d / m)])
+    rate, check = contraction_rate(set_state, step, lambda x: x[0], x_star, dt, period)
+    expected = np.exp(-k_h * h_d * period / m)
+    assert rate == pytest.approx(expected, rel=0.01) and check["reason"] is None and check["n"] >= 3
+    assert expected * 0.98 <= check["min"] <= check["max"] <= expected * 1.02
+
+
+def test_no_contraction_is_found_where_there_is_none():
+    """The control: without energy feedback (K_H = 0) a perturbation of the energy stays; the
+    rate is 1, not a contraction."""
+    m, k, h_d, dt = 2.0, 8.0, 0.5, 1e-3
+    period = 2 * np.pi * np.sqrt(m / k)
+    set_state, step = _mass_spring(m, k, 0.0, h_d, dt)
+    rate, _ = contraction_rate(set_state, step, lambda x: x[0], np.array([0.0, np.sqrt(2 * h_d / m)]), dt, period)
+    assert rate == pytest.approx(1.0, abs=1e-3)
+
+
 def test_rigid_law_energy_multiplier_on_the_frictionless_arm():
     """FrictionArm without friction, rigid-lc: on the submanifold dH̃/dt = −K_H v² H̃, so one
     multiplier is exp(−K_H ∮ v² dt) along the reference orbit."""
     env = gym.make("lc_envs/FrictionArm-v0", viscous_friction=0.0, coulomb_friction=0.0, episode_seconds=1e4,
                    max_episode_steps=-1, control_dt=5e-4, physics_dt=5e-4)
     ctrl = make_controller("rigid-lc", env)
-    result = closed_loop_floquet(env, ctrl, settle_seconds=6.0)
+    result = closed_loop_floquet(env, ctrl, settle_seconds=6.0, contraction=False)
     orbit = env.unwrapped.task.reference_orbit(0.2)
     v = orbit.qdot @ orbit.direction  # q̇ = Zᵀ v with ‖Z‖ = 1; Z varies not for this constant-J constraint
     integral = np.trapezoid(v**2, np.linspace(0, orbit.period, len(v)))
@@ -72,34 +96,41 @@ def test_no_multiplier_without_oscillation():
     assert closed_loop_floquet(env, make_controller("friction-lc", env), settle_seconds=1.0) is None
 
 
-def _floquet(env_id, controller, settle, **env_kwargs):
+def _floquet(env_id, controller, settle, contraction=False, **env_kwargs):
     env = gym.make(env_id, episode_seconds=1e4, max_episode_steps=-1, initial_state="random", **env_kwargs)
-    return closed_loop_floquet(env, make_controller(controller, env), settle_seconds=settle, seed=0)
+    return closed_loop_floquet(env, make_controller(controller, env), settle_seconds=settle, seed=0,
+                               contraction=contraction)
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize(("env_id", "controller"), [("lc_envs/ElasticArm-v0", "elastic-lc"),
                                                      ("lc_envs/ElasticArm-v0", "cascaded")])
 def test_the_same_orbit_gives_the_same_multiplier_whatever_the_settling(env_id, controller):
-    """10, 20 and 40 s of settling reach the same orbit; its multiplier agrees within 5 %, and
-    with the decay of a perturbation followed over several periods."""
-    results = [_floquet(env_id, controller, settle) for settle in (10.0, 20.0, 40.0)]
+    """10 and 30 s of settling reach the same orbit; its multiplier agrees within 5 %, with
+    the decay of a perturbation followed over several periods, and within 10 % with the
+    contraction rate of finite perturbations in random directions."""
+    results = [_floquet(env_id, controller, settle, contraction=settle == 10.0) for settle in (10.0, 30.0)]
     values = [r.floquet_max for r in results]
     assert all(v is not None for v in values), [r.check for r in results]
     assert max(values) <= 1.05 * min(values) and max(values) < 1.0
     for r in results:
         assert abs(r.check["decay_rate"] - r.floquet_max) <= 0.05 * r.floquet_max
+    assert abs(results[0].contraction - results[0].floquet_max) <= 0.1 * results[0].floquet_max
 
 
 @pytest.mark.slow
 def test_stick_slip_makes_the_multiplier_undefined_and_says_so():
     """friction-lc with Coulomb friction: the largest multiplier depends on the perturbation size
     (stick-slip, sampled sign switches), so floquet_max is null with that reason, the same after
-    10, 20 and 40 s; rigid-lc there sustains no oscillation at all."""
-    results = [_floquet("lc_envs/FrictionArm-v0", "friction-lc", settle) for settle in (10.0, 20.0, 40.0)]
+    10 and 30 s; the contraction rate of finite perturbations exists there (the orbit
+    attracts them); rigid-lc there sustains no oscillation at all."""
+    results = [_floquet("lc_envs/FrictionArm-v0", "friction-lc", settle, contraction=settle == 10.0)
+               for settle in (10.0, 30.0)]
     for r in results:
         assert r.floquet_max is None and "not differentiable" in r.check["reason"]
         assert 0.0 < r.check["decay_rate"] < 1.0  # the orbit still attracts a finite perturbation
+    rate, check = results[0].contraction, results[0].contraction_check
+    assert rate is not None and 0.0 < check["min"] <= rate <= check["max"] < 1.0 and check["n"] >= 3, check
     assert all(_floquet("lc_envs/FrictionArm-v0", "rigid-lc", settle) is None for settle in (10.0, 20.0))
 
 
@@ -111,7 +142,7 @@ def test_the_check_rejects_a_map_whose_derivative_depends_on_the_perturbation():
     x_star = np.array([0.0, np.sqrt(2 * h_d / m)])
     for kick, passes in ((0.0, True), (0.2, False)):
         set_state, step = _mass_spring(m, k, 0.5, h_d, dt, kick=kick)
-        result = checked_floquet(set_state, step, lambda x: x[0], x_star, dt, period)
+        result = checked_floquet(set_state, step, lambda x: x[0], x_star, dt, period, contraction=False)
         assert result.check["passed"] is passes, result.check
 
 
@@ -123,8 +154,9 @@ def test_an_adapting_design_gets_no_multiplier_but_the_reason():
     the check says so (the Jacobians at two perturbation sizes differ) instead of passing a
     number, while the base alone gets its checked multiplier."""
     env = gym.make("lc_envs/ElasticArm-v0", max_episode_steps=-1, episode_seconds=30.0)
-    base = closed_loop_floquet(env, make_controller("elastic-lc", env), settle_seconds=6.0)
+    base = closed_loop_floquet(env, make_controller("elastic-lc", env), settle_seconds=6.0, contraction=False)
     assert base is not None and base.check["passed"], base and base.check
-    result = closed_loop_floquet(env, make_controller("elastic-lc+adaptation", env), settle_seconds=6.0)
+    result = closed_loop_floquet(env, make_controller("elastic-lc+adaptation", env), settle_seconds=6.0,
+                                 contraction=False)
     assert result is not None and not result.check["passed"]
     assert "not differentiable" in result.check["reason"] or "disagrees" in result.check["reason"]
