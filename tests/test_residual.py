@@ -273,6 +273,9 @@ def test_tiny_training_run_through_the_cli_then_lc_eval(tmp_path):
         scalars = acc.Scalars(tag)
         assert [s.step for s in scalars] == [100, 200, 300]
         assert [s.value for s in scalars] == pytest.approx([e[key] for e in evaluations], rel=1e-6)
+    # and SB3's own curves beside them (15 episodes of 20 agent steps, gradient steps after 100)
+    tags = set(acc.Tags()["scalars"])
+    assert {"rollout/ep_rew_mean", "train/actor_loss", "train/critic_loss"} <= tags, tags
     out = tmp_path / "eval"
     proc = subprocess.run([sys.executable, "-m", "eval.cli", "--policy", str(run), "--episodes", "1", "--out",
                            str(out), "--quiet"], capture_output=True, text=True, timeout=600)
