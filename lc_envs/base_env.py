@@ -342,10 +342,14 @@ class LimitCycleEnv(MujocoEnv):
         qvel, dt = self._qvel, self._dt
         info = self.task.info(self._qpos[self._q_index], qvel[self._qdot_index], h_d)
         power = float(u.dot(qvel[self._motor_index]))
-        sq = float(u.dot(u))
-        info = {"time": t, **info, "motor_power": power, "torque_sq_integral": sq * dt,
-                "motor_work_pos": max(0.0, power) * dt, "peak_torque": float(np.abs(u).max()),
-                **self.reward.terms(info["H_tilde"], info["x"], u), "diverged": False}
+        # filled in place: the step's info is built once per control tick
+        info["time"] = t
+        info["motor_power"] = power
+        info["torque_sq_integral"] = float(u.dot(u)) * dt
+        info["motor_work_pos"] = max(0.0, power) * dt
+        info["peak_torque"] = float(np.abs(u).max())
+        self.reward.add_terms(info, info["H_tilde"], info["x"], u)
+        info["diverged"] = False
         return info
 
     def end_episode(self, reason: str) -> dict[str, Any]:
