@@ -30,14 +30,8 @@ cause of estimates that changed with the settling time: 0.11 and 4.0 for the sam
    must agree with ``floquet_max`` within ``DECAY_TOLERANCE``; otherwise None with the reason.
 
 Where the multiplier does not exist (a return map that is not differentiable), the rate of
-convergence still does: the **contraction rate** (``FloquetResult.contraction``) follows
-finite perturbations (``CONTRACTION_DIRECTIONS`` seeded random directions at each of the
-``CONTRACTION_SIZES``) over ``DECAY_RETURNS`` periods and fits the decay per period of each
-(log‖x_k − x*_k‖ against the return k, the first return left out as the transient of the
-fast modes when enough returns remain). The rate is the median over the perturbations, and
-its evidence (``contraction_check``) the rate of each, their range and the count; it is
-None, with the reason, when fewer than ``CONTRACTION_MIN_RATES`` perturbations could be
-followed over two returns. On a smooth orbit it agrees with ``floquet_max`` (tested).
+convergence still does: the contraction rate of finite perturbations (:mod:`eval.contraction`,
+``FloquetResult.contraction``), which on a smooth orbit agrees with ``floquet_max``.
 
 The estimate is computed at the final H_d of a case after letting the closed loop settle
 without pushes or observation noise; it is None when no oscillation is sustained.
@@ -56,29 +50,17 @@ from typing import Any
 import numpy as np
 
 from baselines.residual import ResidualEnv
+from eval.contraction import DECAY_FLOOR, DECAY_RETURNS, contraction_rate, crossings, fitted_rate
 
-__all__ = ["CONTRACTION_SIZES", "DELTAS", "FloquetResult", "closed_loop_floquet", "contraction_rate",
-           "return_map_jacobian"]
+__all__ = ["DELTAS", "FloquetResult", "closed_loop_floquet", "return_map_jacobian"]
 
 #: perturbation sizes of the two Jacobians (state units: rad, rad/s)
 DELTAS = (1e-3, 3e-3)
 #: relative agreement of their largest multipliers
 JACOBIAN_TOLERANCE = 0.02
-#: size of the perturbation whose decay is followed, returns followed, and the agreement
+#: size of the perturbation whose decay is followed (over DECAY_RETURNS returns), and the agreement
 DECAY_SIZE = 2e-3
-DECAY_RETURNS = 8
 DECAY_TOLERANCE = 0.05
-#: returns whose deviation fell below this fraction of the start are noise, not decay
-DECAY_FLOOR = 1e-6
-#: the finite perturbations of the contraction rate: sizes (state units: rad, rad/s), seeded
-#: random directions per size, and the fewest followed perturbations that give a rate
-CONTRACTION_SIZES = (5e-3, 1e-2)
-CONTRACTION_DIRECTIONS = 2
-CONTRACTION_MIN_RATES = 3
-#: a followed perturbation that has shrunk below this fraction of its size is at the level of
-#: what the closed loop itself scatters between returns (the section's interpolation, the
-#: controllers' solver tolerances; about 1e-2 of a 2e-3 perturbation on ElasticArm), not decaying
-CONTRACTION_FLOOR = 0.01
 
 
 @dataclass
@@ -104,33 +86,13 @@ class FloquetResult:
         return self.max_magnitude if self.check.get("passed", True) else None
 
 
-def _crossings(set_state, step, section, x0, dt, period_guess, count) -> list[tuple[np.ndarray, float]] | None:
-    """From x0, the (interpolated state, time) of the next ``count`` upward crossings of the
-    section, each at least half a period after the last; None if one does not come."""
-    set_state(x0)
-    out, last, t = [], 0.0, 0.0
-    x_prev, s_prev = x0, section(x0)
-    while len(out) < count:
-        x = step()
-        t += dt
-        s = section(x)
-        if t - last > 0.5 * period_guess and s_prev < 0.0 <= s:
-            f = -s_prev / (s - s_prev)
-            last = t - dt + f * dt
-            out.append((x_prev + f * (x - x_prev), last))
-        elif t - last > 3.0 * period_guess:
-            return None
-        x_prev, s_prev = x, s
-    return out
-
-
 def _jacobian(set_state, step, section, x_star, dt, period_guess, delta) -> np.ndarray | None:
     columns = []
     for i in range(len(x_star)):
         e = np.zeros_like(x_star)
         e[i] = delta[i]
-        plus = _crossings(set_state, step, section, x_star + e, dt, period_guess, 1)
-        minus = _crossings(set_state, step, section, x_star - e, dt, period_guess, 1)
+        plus = crossings(set_state, step, section, x_star + e, dt, period_guess, 1)
+        minus = crossings(set_state, step, section, x_star - e, dt, period_guess, 1)
         if plus is None or minus is None:
             return None
         columns.append((plus[0][0] - minus[0][0]) / (2.0 * delta[i]))
@@ -151,7 +113,7 @@ def return_map_jacobian(set_state: Callable[[np.ndarray], None], step: Callable[
         delta: perturbation size (scalar or per coordinate).
     """
     delta = np.broadcast_to(np.asarray(delta, dtype=float), x_star.shape)
-    reference = _crossings(set_state, step, section, x_star, dt, period_guess, 1)
+    reference = crossings(set_state, step, section, x_star, dt, period_guess, 1)
     if reference is None:
         return None
     jac = _jacobian(set_state, step, section, x_star, dt, period_guess, delta)
@@ -164,56 +126,12 @@ def return_map_jacobian(set_state: Callable[[np.ndarray], None], step: Callable[
 def _decay_rate(set_state, step, section, x_star, direction, dt, period_guess) -> float | None:
     """Decay per period of a perturbation along ``direction``: the least-squares slope of
     log‖x_k − x*_k‖ over the returns k before it reaches the noise floor."""
-    reference = _crossings(set_state, step, section, x_star, dt, period_guess, DECAY_RETURNS)
-    perturbed = _crossings(set_state, step, section, x_star + DECAY_SIZE * direction, dt, period_guess,
+    reference = crossings(set_state, step, section, x_star, dt, period_guess, DECAY_RETURNS)
+    perturbed = crossings(set_state, step, section, x_star + DECAY_SIZE * direction, dt, period_guess,
                            DECAY_RETURNS)
     if reference is None or perturbed is None:
         return None
-    return _fitted_rate(perturbed, reference, DECAY_FLOOR * DECAY_SIZE, skip_transient=False)
-
-
-def _fitted_rate(perturbed, reference, floor: float, skip_transient: bool) -> float | None:
-    """exp of the least-squares slope of log‖x_k − x*_k‖ over the returns k before the
-    deviation falls below ``floor`` (without the first return, where ``skip_transient`` and
-    at least three remain); None with fewer than two usable returns."""
-    distance = np.array([np.linalg.norm(p[0] - r[0]) for p, r in zip(perturbed, reference, strict=True)])
-    usable = np.flatnonzero(distance > floor)
-    if len(usable) == 0:
-        return None
-    usable = usable[: np.argmax(np.diff(np.append(usable, -1)) != 1) + 1]  # the first unbroken run of returns
-    if skip_transient and len(usable) >= 4 and usable[0] == 0:
-        usable = usable[1:]
-    if len(usable) < 2:
-        return None
-    k = usable + 1.0
-    slope = np.polyfit(k, np.log(distance[usable]), 1)[0]
-    return float(np.exp(slope))
-
-
-def contraction_rate(set_state, step, section, x_star, dt, period_guess) -> tuple[float | None, dict[str, Any]]:
-    """The contraction per period of finite perturbations of x* (module docstring): the
-    median rate and its evidence, or None and the reason."""
-    reference = _crossings(set_state, step, section, x_star, dt, period_guess, DECAY_RETURNS)
-    if reference is None:
-        return None, {"reason": "the unperturbed loop does not return to the section"}
-    rng = np.random.default_rng(0)  # the same directions for every case
-    entries = []
-    for size in CONTRACTION_SIZES:
-        for _ in range(CONTRACTION_DIRECTIONS):
-            direction = rng.standard_normal(len(x_star))
-            perturbed = _crossings(set_state, step, section, x_star + size * direction / np.linalg.norm(direction),
-                                   dt, period_guess, DECAY_RETURNS)
-            rate = None if perturbed is None else _fitted_rate(perturbed, reference, CONTRACTION_FLOOR * size,
-                                                               skip_transient=True)
-            entries.append({"size": size, "rate": rate})
-    rates = [e["rate"] for e in entries if e["rate"] is not None]
-    check: dict[str, Any] = {"returns": DECAY_RETURNS, "perturbations": entries, "n": len(rates),
-                             "min": min(rates, default=None), "max": max(rates, default=None), "reason": None}
-    if len(rates) < CONTRACTION_MIN_RATES:
-        check["reason"] = (f"only {len(rates)} of {len(entries)} finite perturbations could be followed over two "
-                           "returns (they left the cycle or decayed into the noise at once)")
-        return None, check
-    return float(np.median(rates)), check
+    return fitted_rate(perturbed, reference, DECAY_FLOOR * DECAY_SIZE, skip_transient=False)
 
 
 def checked_floquet(set_state, step, section, x_star, dt, period_guess, contraction: bool = True

@@ -1,13 +1,33 @@
-"""The actuation delay: the motors apply the action received a number of control periods earlier."""
+"""Actuation: the motor torques checked and clipped, and the delay after which the motors
+apply the action received."""
 
 from __future__ import annotations
 
 import collections
+import math
 from collections.abc import Callable, Iterable
 
 import numpy as np
 
-__all__ = ["ActuationDelay"]
+__all__ = ["ActuationDelay", "checked_torques"]
+
+
+def checked_torques(action, low: np.ndarray, high: np.ndarray) -> np.ndarray:
+    """The action as float64 torques [N m] clipped to [low, high].
+
+    Raises:
+        ValueError: for anything but a finite array of one torque per motor.
+    """
+    try:
+        u = np.asarray(action, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"action must be an array of {len(high)} motor torques [N m], got {action!r}") from None
+    if u.shape != high.shape:
+        raise ValueError(f"action must have shape ({len(high)},), got shape {u.shape}")
+    # one dot product is finite for every finite action but the huge (> 1e154 N m) ones
+    if not math.isfinite(u.dot(u)) and not np.isfinite(u).all():
+        raise ValueError(f"action contains NaN or inf: {u.tolist()}")
+    return u.clip(low, high)
 
 
 class ActuationDelay:

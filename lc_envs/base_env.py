@@ -44,9 +44,9 @@ from gymnasium import spaces
 from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
 
 from lc_envs import HAS_DISPLAY
-from lc_envs.actuation import ActuationDelay
+from lc_envs.actuation import ActuationDelay, checked_torques
 from lc_envs.config import INITIAL_STATES, EnvConfig
-from lc_envs.divergence import DivergenceCheck
+from lc_envs.divergence import DivergenceCheck, diverged_info
 from lc_envs.dynamics import RigidBodyModel
 from lc_envs.observation import ObservationLayout, as_slice
 from lc_envs.pushes import PushSchedule
@@ -116,7 +116,6 @@ class LimitCycleEnv(MujocoEnv):
         self._bind_views()
         # step ends the episode at t >= episode_seconds - dt / 2 (episode_steps steps)
         self._t_end = self.config.episode_seconds - 0.5 * self._dt
-        self._action_shape = (self.model.nu,)
         self._divergence = DivergenceCheck(self.data, self.config.max_joint_velocity)
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(n_obs,), dtype=np.float64)
         limit = self.torque_limit
@@ -323,16 +322,7 @@ class LimitCycleEnv(MujocoEnv):
             self.render()
 
     def _check_action(self, action) -> np.ndarray:
-        try:
-            u = np.asarray(action, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise ValueError(f"action must be an array of {self.model.nu} motor torques [N m], got {action!r}") from None
-        if u.shape != self._action_shape:
-            raise ValueError(f"action must have shape ({self.model.nu},), got shape {u.shape}")
-        # one dot product is finite for every finite action but the huge (> 1e154 N m) ones
-        if not math.isfinite(u.dot(u)) and not np.isfinite(u).all():
-            raise ValueError(f"action contains NaN or inf: {u.tolist()}")
-        return u.clip(self._torque_low, self.torque_limit)
+        return checked_torques(action, self._torque_low, self.torque_limit)
 
     @property
     def _name(self) -> str:
@@ -359,13 +349,7 @@ class LimitCycleEnv(MujocoEnv):
         return self._diverged_info(reason, self.time)
 
     def _diverged_info(self, reason: str, t: float) -> dict[str, Any]:
-        """The keys of every step's ``info`` at time t [s] (the end of the step that diverged:
-        MuJoCo's clock may have been reset), NaN where the diverged state gives no value."""
-        nan, m = float("nan"), self.task.constraint.dim
-        return {"time": t, "H": nan, "H_d": self.task.schedule(t), "H_tilde": nan,
-                "x": np.full(m, nan), "xdot": np.full(m, nan), "v": nan, "motor_power": nan, "torque_sq_integral": nan,
-                "motor_work_pos": nan, "peak_torque": nan, "reward_energy": nan, "reward_constraint": nan,
-                "reward_effort": nan, "diverged": True, "truncation_reason": reason}
+        return diverged_info(reason, t, self.task.schedule(t), self.task.constraint.dim)
 
     def _get_obs(self, h_d: float) -> np.ndarray:
         noise = self.config.obs_noise

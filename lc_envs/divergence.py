@@ -9,7 +9,18 @@ import numpy as np
 
 from lc_envs.mujoco_compat import DIVERGENCE_WARNINGS, divergence_warning
 
-__all__ = ["DivergenceCheck"]
+__all__ = ["DivergenceCheck", "diverged_info"]
+
+
+def diverged_info(reason: str, t: float, h_d: float, m: int) -> dict:
+    """The keys of every step's ``info`` at time t [s] (the end of the step that diverged:
+    MuJoCo's clock may have been reset), NaN where the diverged state gives no value; m
+    constraint coordinates."""
+    nan = float("nan")
+    return {"time": t, "H": nan, "H_d": h_d, "H_tilde": nan, "x": np.full(m, nan), "xdot": np.full(m, nan), "v": nan,
+            "motor_power": nan, "torque_sq_integral": nan, "motor_work_pos": nan, "peak_torque": nan,
+            "reward_energy": nan, "reward_constraint": nan, "reward_effort": nan, "diverged": True,
+            "truncation_reason": reason}
 
 
 class DivergenceCheck:

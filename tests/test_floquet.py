@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from baselines import make_controller
-from eval.floquet import checked_floquet, closed_loop_floquet, contraction_rate, return_map_jacobian
+from eval.contraction import contraction_rate
+from eval.floquet import checked_floquet, closed_loop_floquet, return_map_jacobian
 
 
 def _mass_spring(m, k, k_h, h_d, dt, kick=0.0):
