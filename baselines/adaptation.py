@@ -70,6 +70,8 @@ model it is given.
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 import pinocchio as pin
 
@@ -115,10 +117,11 @@ class EnergyBalanceEstimator:
         if window % 2 or blend % 2 or blend < 2 or window <= blend:
             raise ValueError(f"window and blend must be even numbers of ticks with window > blend >= 2, "
                              f"got {window} and {blend}")
-        self._model = prior.model.copy()
-        self._data = self._model.createData()
-        self._phi = np.array([self._model.inertias[j].toDynamicParameters() for j in range(1, self._model.njoints)])
-        self.n = self._model.nq
+        # the prior model, kept apart from the controller's (which the estimate rescales)
+        self._prior = copy.deepcopy(prior)
+        model = self._prior.model
+        self._phi = np.array([model.inertias[j].toDynamicParameters() for j in range(1, model.njoints)])
+        self.n = model.nq
         self.dt = float(dt)
         self.window, self.blend = int(window), int(blend)
         self.friction = bool(friction)
@@ -134,16 +137,6 @@ class EnergyBalanceEstimator:
         self._threshold = float(threshold)
         self.reset()
 
-    def __getstate__(self) -> dict:
-        # Pinocchio's Data is scratch memory (its regressor buffers do not survive a copy): a copy makes its own
-        state = self.__dict__.copy()
-        del state["_data"]
-        return state
-
-    def __setstate__(self, state: dict) -> None:
-        self.__dict__.update(state)
-        self._data = self._model.createData()
-
     @property
     def link_scale(self) -> np.ndarray:
         """The link scales applied to the model: θ̂ in its determined directions, the prior in
@@ -152,7 +145,7 @@ class EnergyBalanceEstimator:
 
     def link_energies(self, q: np.ndarray, qdot: np.ndarray) -> np.ndarray:
         """E_i(q, q̇) [J] of each link in the prior model (kinetic plus gravitational)."""
-        model, data = self._model, self._data
+        model, data = self._prior.model, self._prior.data
         y = (pin.computeKineticEnergyRegressor(model, data, q, qdot)
              + pin.computePotentialEnergyRegressor(model, data, q)).reshape(self.n, 10)
         return (y * self._phi).sum(axis=1)
