@@ -115,6 +115,9 @@ class ResidualEnv(gym.Env):
         self.metadata = self.plant.metadata
         self.render_mode = self.plant.render_mode
         self.action_space = spaces.Box(-1.0, 1.0, shape=(self.mode.action_size(),), dtype=np.float32)
+        plant_slices = self.plant.obs_slices  # read once: the features are computed at every agent step
+        self._q_slice, self._qdot_slice = plant_slices["q"], plant_slices["qdot"]
+        self._h_d_index = plant_slices["H_d"].start
         self.obs_slices = self._feature_slices()
         size = max(s.stop for s in self.obs_slices.values())
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(size,), dtype=np.float64)
@@ -237,9 +240,8 @@ class ResidualEnv(gym.Env):
     def _features(self, obs: np.ndarray) -> np.ndarray:
         base = self.base  # drawn anew at each reset
         task = self.plant.task if base is None else base.task
-        q_slice, qdot_slice = self.plant.obs_slices["q"], self.plant.obs_slices["qdot"]
-        h, x, xdot, v = task.terms(obs[q_slice], obs[qdot_slice])
-        h_d = obs[self.plant.obs_slices["H_d"].start]
+        h, x, xdot, v = task.terms(obs[self._q_slice], obs[self._qdot_slice])
+        h_d = obs[self._h_d_index]
         parts = [obs, [h - h_d], x, xdot, [v]]
         if base is not None:
             parts.append([base.energy_estimate(obs) - h_d])

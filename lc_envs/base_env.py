@@ -335,10 +335,11 @@ class LimitCycleEnv(MujocoEnv):
         # filled in place: the step's info is built once per control tick
         info["time"] = t
         info["motor_power"] = power
-        info["torque_sq_integral"] = float(u.dot(u)) * dt
+        u_sq = float(u.dot(u))
+        info["torque_sq_integral"] = u_sq * dt
         info["motor_work_pos"] = max(0.0, power) * dt
         info["peak_torque"] = float(np.abs(u).max())
-        self.reward.add_terms(info, info["H_tilde"], info["x"], u)
+        self.reward.add_terms(info, info["H_tilde"], info["x"], u_sq)
         info["diverged"] = False
         return info
 

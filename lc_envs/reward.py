@@ -43,8 +43,8 @@ class LimitCycleReward:
     energy_scale: float | None = None
     constraint_scale: float | None = None
 
-    def add_terms(self, info: dict, h_tilde: float, x: np.ndarray, u: np.ndarray) -> None:
-        """Write the three reward terms for H̃ [J], x and the applied torques u [N m] into ``info``."""
+    def add_terms(self, info: dict, h_tilde: float, x: np.ndarray, u_sq: float) -> None:
+        """Write the three reward terms for H̃ [J], x and ‖u‖² [N² m²] of the applied torques into ``info``."""
         info["reward_energy"] = -self.energy_weight * cauchy_loss(h_tilde * h_tilde, self.energy_scale)
         info["reward_constraint"] = -self.constraint_weight * cauchy_loss(float(x.dot(x)), self.constraint_scale)
-        info["reward_effort"] = -self.effort_weight * float(u.dot(u))
+        info["reward_effort"] = -self.effort_weight * u_sq
