@@ -261,8 +261,9 @@ class CascadedGains(Gains):
                                  doc="sampled realization of the torque loop (baselines.torque_loop)")
 
 
-def default_gains(gains_class: type[Gains], plant: Plant) -> Gains:
-    """The default gains of ``gains_class``'s controller on a plant, from its declaration.
+def default_gains(gains_class: type[Gains], plant: Plant, env=None) -> Gains:
+    """The default gains of ``gains_class``'s controller on a plant, from its declaration
+    (a declared function of the environment is called with ``env``, the unwrapped plant).
 
     Raises:
         ValueError: if the plant declares no gains for that controller.
@@ -270,4 +271,10 @@ def default_gains(gains_class: type[Gains], plant: Plant) -> Gains:
     if gains_class.controller not in plant.controllers:
         raise ValueError(f"controller {gains_class.controller!r} does not apply to {plant.id}; "
                          f"available there: {', '.join(sorted(plant.controllers))}")
-    return gains_class(**plant.controllers[gains_class.controller])
+    gains = plant.controllers[gains_class.controller]
+    if callable(gains):
+        if env is None:
+            raise ValueError(f"the default gains of {gains_class.controller!r} on {plant.id} follow from the robot: "
+                             "pass the environment")
+        gains = gains(env)
+    return gains_class(**gains)

@@ -50,7 +50,7 @@ from lc_envs.divergence import DivergenceCheck, diverged_info
 from lc_envs.dynamics import RigidBodyModel
 from lc_envs.observation import ObservationLayout, as_slice
 from lc_envs.pushes import PushSchedule
-from lc_envs.rendering import PACED_MODES, RENDER_FPS, FramePacer, resolve_camera
+from lc_envs.rendering import PACED_MODES, RENDER_FPS, FramePacer, camera_names, resolve_camera
 from lc_envs.reward import LimitCycleReward
 from lc_envs.tasks import LimitCycleTask
 from lc_envs.validation import as_integer, as_vector, check_keys
@@ -69,15 +69,15 @@ class LimitCycleEnv(MujocoEnv):
     def __init__(self, render_mode: str | None = None, width: int = 480, height: int = 480,
                  camera_name: str | None = "side", **kwargs: Any):
         self.config = self.config_class.from_kwargs(type(self).__name__, kwargs)
-        self.xml_path = self.config.xml_path
-        self._physics_dt = self.config.physics_dt  # None until the MJCF default is read
+        self._physics_dt = self.config.physics_dt  # None until the plant's default is read
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
         self.width, self.height = as_integer(width, "width", low=1), as_integer(height, "height", low=1)
-        camera_name = resolve_camera(camera_name, self.xml_path)
+        source = self._plant_source()
+        camera_name = resolve_camera(camera_name, self._camera_names())
         # frame_skip is fixed once the model (and its default timestep) is loaded
         MujocoEnv.__init__(
-            self, self.xml_path, 1, None, render_mode=render_mode, width=self.width, height=self.height,
+            self, source, 1, None, render_mode=render_mode, width=self.width, height=self.height,
             camera_name=camera_name, default_camera_config=self.default_camera_config,
         )
         ratio = self.config.control_dt / self.model.opt.timestep
@@ -99,7 +99,7 @@ class LimitCycleEnv(MujocoEnv):
         self.link_dofs = np.array([self.model.joint(j).dofadr[0] for j in self.link_joints])
         self.link_qpos = np.array([self.model.joint(j).qposadr[0] for j in self.link_joints])
         self._q_index, self._qdot_index = as_slice(self.link_qpos), as_slice(self.link_dofs)
-        self.dynamics = RigidBodyModel(self.xml_path, self.model)
+        self.dynamics = self._rigid_body_model(self.model)
         self.task: LimitCycleTask = self._build_task()
         cfg = self.config
         self.reward = LimitCycleReward(cfg.energy_weight, cfg.constraint_weight, cfg.effort_weight,
@@ -139,6 +139,26 @@ class LimitCycleEnv(MujocoEnv):
         self.__dict__.update(state)
         self._bind_views()
 
+    # --- where the plant comes from (an MJCF file; a URDF robot overrides these) ------------
+
+    def _plant_source(self) -> str:
+        """The file the plant is built from (MujocoEnv's ``model_path``, ``self.fullpath``)."""
+        #: the plant's MJCF file
+        self.xml_path = self.config.xml_path
+        return self.xml_path
+
+    def _camera_names(self) -> tuple[str, ...]:
+        """The plant's named cameras."""
+        return camera_names(self.xml_path)
+
+    def _compile_model(self) -> mujoco.MjModel:
+        """The compiled MuJoCo model of the plant, before the keywords' overrides."""
+        return mujoco.MjModel.from_xml_path(self.fullpath)
+
+    def _rigid_body_model(self, model: mujoco.MjModel) -> RigidBodyModel:
+        """The nominal model of the link side, with the compiled plant's inertias."""
+        return RigidBodyModel.from_mjcf(self.xml_path, model)
+
     # --- to be defined by the plants ------------------------------------------------------
 
     @abstractmethod
@@ -177,7 +197,7 @@ class LimitCycleEnv(MujocoEnv):
     # --- MuJoCo set-up ----------------------------------------------------------------------
 
     def _initialize_simulation(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
-        model = mujoco.MjModel.from_xml_path(self.fullpath)
+        model = self._compile_model()
         if self._physics_dt is not None:
             model.opt.timestep = self._physics_dt
         #: names of the link joints in the MJCF file, in order

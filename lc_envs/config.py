@@ -10,7 +10,7 @@ from typing import Any
 from lc_envs.schedule import EnergySchedule
 from lc_envs.validation import as_integer, as_scalar, check_keys
 
-__all__ = ["INITIAL_STATES", "MIN_TIMESTEP", "EnvConfig"]
+__all__ = ["INITIAL_STATES", "MIN_TIMESTEP", "EnvConfig", "MjcfConfig"]
 
 INITIAL_STATES = ("paper", "equilibrium", "random")
 #: the smallest control or physics time step accepted [s]
@@ -22,8 +22,6 @@ class EnvConfig:
     """Keyword arguments common to every plant (units in brackets).
 
     Attributes:
-        xml_file: the plant's MJCF file: a file name among the package's assets
-            (``lc_envs/assets``) or a path.
         H_d: desired energy [J]: a number, or a schedule ``[[time, H_d], ...]``.
         control_dt: control period [s], the time of one ``step``.
         physics_dt: MuJoCo timestep [s] (None: the MJCF file's); control_dt must be a
@@ -50,7 +48,6 @@ class EnvConfig:
             (zero torque until the first one arrives); an integer >= 0.
     """
 
-    xml_file: str = ""
     H_d: float | list = 1.0
     control_dt: float = 1e-3
     physics_dt: float | None = None
@@ -79,8 +76,6 @@ class EnvConfig:
     def validate(self) -> None:
         """Check every field that does not depend on the model; raise ValueError naming the
         field and its accepted range."""
-        if not isinstance(self.xml_file, str) or not self.xml_file:
-            raise ValueError(f"xml_file must be the name or path of an MJCF file, got {self.xml_file!r}")
         self.schedule = EnergySchedule(self.H_d)
         # below a microsecond an episode is millions of steps per simulated second: a unit mistake
         self.control_dt = as_scalar(self.control_dt, "control_dt", low=MIN_TIMESTEP)
@@ -99,11 +94,26 @@ class EnvConfig:
         self.obs_noise = as_scalar(self.obs_noise, "obs_noise", low=0.0)
         self.action_delay = as_integer(self.action_delay, "action_delay (control periods)", low=0)
 
-
-
     def validate_dims(self, n: int) -> None:
         """Check the per-joint fields against the n link joints of the compiled model (after
         :meth:`validate`; the plants' configurations add theirs)."""
+
+
+@dataclasses.dataclass
+class MjcfConfig(EnvConfig):
+    """The keywords of a plant simulated from an MJCF file.
+
+    Attributes:
+        xml_file: the plant's MJCF file: a file name among the package's assets
+            (``lc_envs/assets``) or a path.
+    """
+
+    xml_file: str = ""
+
+    def validate(self) -> None:
+        if not isinstance(self.xml_file, str) or not self.xml_file:
+            raise ValueError(f"xml_file must be the name or path of an MJCF file, got {self.xml_file!r}")
+        super().validate()
 
     @property
     def xml_path(self) -> str:

@@ -1,7 +1,8 @@
-"""Rigid-body dynamics of the link side, from Pinocchio, built from the plant's MJCF file.
+"""Rigid-body dynamics of the link side, from Pinocchio, built from the plant's description.
 
 The controllers never read MuJoCo's internals: they see the robot through this model, which
-Pinocchio parses from the same MJCF file as the plant. The inertial parameters are then
+Pinocchio parses from the same MJCF file as the plant (:meth:`RigidBodyModel.from_mjcf`), or
+from which the plant was generated (a URDF robot, :mod:`lc_envs.robots`). The inertial parameters are then
 copied from the compiled MuJoCo model, so plant parameter overrides reach both, and a
 controller can be handed a perturbed copy (:meth:`RigidBodyModel.perturbed`) to evaluate
 model mismatch while the plant stays nominal.
@@ -31,14 +32,15 @@ class RigidBodyModel:
     """M(q), C(q, q̇), g(q), frame kinematics and ABA derivatives of a serial chain.
 
     Args:
-        mjcf_path: MJCF file whose first body under ``worldbody`` is the chain.
-        mj_model: the compiled MuJoCo model of the same file (possibly with overridden
-            parameters); its gravity and its link masses, centres of mass and inertias
-            are copied into the Pinocchio model.
+        model: the Pinocchio model of the chain, one revolute joint per link joint, named as
+            the plant's joints (copied, not changed).
+        mj_model: the compiled MuJoCo plant (possibly with overridden parameters); its
+            gravity and its link masses, centres of mass and inertias are copied into the
+            Pinocchio model, by joint name.
     """
 
-    def __init__(self, mjcf_path: str, mj_model: mujoco.MjModel):
-        self.model = pin.buildModelFromMJCF(mjcf_path)
+    def __init__(self, model: pin.Model, mj_model: mujoco.MjModel):
+        self.model = model.copy()
         self.model.gravity.linear = np.array(mj_model.opt.gravity, dtype=float)
         self.joint_names = list(self.model.names[1:])
         self.nq = self.model.nq
@@ -56,6 +58,11 @@ class RigidBodyModel:
         # Pinocchio 3 fills only the upper triangle of M and M⁻¹, Pinocchio 4 both: check once
         probe = pin.crba(self.model, self.data, np.linspace(0.1, 0.7, self.model.nq)).copy()
         self._upper_only = not np.allclose(probe, probe.T)
+
+    @classmethod
+    def from_mjcf(cls, mjcf_path: str, mj_model: mujoco.MjModel) -> RigidBodyModel:
+        """The model of an MJCF file whose first body under ``worldbody`` is the chain."""
+        return cls(pin.buildModelFromMJCF(mjcf_path), mj_model)
 
     def _full(self, m: np.ndarray) -> np.ndarray:
         # Pinocchio returns a fresh array; only version 3 needs the lower triangle filled in

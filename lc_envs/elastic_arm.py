@@ -19,7 +19,7 @@ import numpy as np
 import scipy.optimize
 
 from lc_envs.base_env import LimitCycleEnv
-from lc_envs.config import EnvConfig
+from lc_envs.config import MjcfConfig
 from lc_envs.constrained_minimum import ConstrainedMinimizer
 from lc_envs.constraints import EndEffectorHeightOrientation, project_to_submanifold
 from lc_envs.potentials import ElasticPotential
@@ -33,8 +33,8 @@ RANDOM_START_ALONG = (0.1, 0.3)  # rad along the submanifold, either direction
 
 
 @dataclasses.dataclass
-class ElasticArmConfig(EnvConfig):
-    """Keyword arguments of ElasticArmEnv (on top of :class:`~lc_envs.config.EnvConfig`).
+class ElasticArmConfig(MjcfConfig):
+    """Keyword arguments of ElasticArmEnv (on top of :class:`~lc_envs.config.MjcfConfig`).
 
     Attributes:
         link_mass: link masses [kg] (None: the MJCF file's, Table I: 5 kg).
@@ -62,17 +62,21 @@ class ElasticArmConfig(EnvConfig):
 
     def validate(self) -> None:
         super().validate()
-        n = 3
-        for name in ("link_mass", "link_inertia", "stiffness", "motor_inertia"):
-            value = getattr(self, name)
-            if value is not None:
-                setattr(self, name, as_vector(value, n, name, low=0.0, low_inclusive=False))
         self.constraint_height = as_scalar(self.constraint_height, "constraint_height", low=0.0, high=1.2,
                                            low_inclusive=False)
         self.constraint_orientation = as_scalar(self.constraint_orientation, "constraint_orientation",
                                                 low=-np.pi, high=np.pi)
         if self.q_star is not None and self.eta_d is not None:
             raise ValueError("give q_star or eta_d, not both")
+
+    def validate_dims(self, n: int) -> None:
+        if n != 3:
+            raise ValueError(f"xml_file: ElasticArmEnv's task is Paper E's planar 3-link one, {self.xml_file} has {n} "
+                             "link joints (lc_envs/ElasticJointArm-v0 takes any arm)")
+        for name in ("link_mass", "link_inertia", "stiffness", "motor_inertia"):
+            value = getattr(self, name)
+            if value is not None:
+                setattr(self, name, as_vector(value, n, name, low=0.0, low_inclusive=False))
         if self.q_star is not None:
             self.q_star = as_vector(self.q_star, n, "q_star")
         if self.eta_d is not None:
@@ -124,7 +128,7 @@ class ElasticArmEnv(LimitCycleEnv):
     above ``max_joint_velocity``; the reason in ``info``).
 
     ## Arguments
-    The keywords of :class:`ElasticArmConfig` and :class:`~lc_envs.config.EnvConfig`, and
+    The keywords of :class:`ElasticArmConfig` and :class:`~lc_envs.config.MjcfConfig`, and
     ``render_mode``, ``width``, ``height``, ``camera_name`` (``"side"``, ``"track"`` or None).
 
     ## Version History
@@ -132,21 +136,35 @@ class ElasticArmEnv(LimitCycleEnv):
     """
 
     config_class = ElasticArmConfig
-    link_joint_names = ("q1", "q2", "q3")
-    rotor_joints = ("theta1", "theta2", "theta3")
     default_camera_config: ClassVar[dict] = {"distance": 2.8, "elevation": -5.0, "azimuth": 90.0,
                                              "lookat": np.array([0.0, 0.0, 0.6])}
 
-    _obs_slices: ClassVar[dict[str, slice]] = {
-        "q": slice(0, 3), "qdot": slice(3, 6), "theta": slice(6, 9), "theta_dot": slice(9, 12), "H_d": slice(12, 13),
-    }
-
     @property
     def obs_slices(self) -> dict[str, slice]:
-        return dict(self._obs_slices)
+        n = len(self.link_joints)
+        return {"q": slice(0, n), "qdot": slice(n, 2 * n), "theta": slice(2 * n, 3 * n),
+                "theta_dot": slice(3 * n, 4 * n), "H_d": slice(4 * n, 4 * n + 1)}
 
     def _link_joints(self, model: mujoco.MjModel) -> tuple[str, ...]:
-        return self.link_joint_names
+        # the plant's convention: each motor drives a rotor hinge, tied to its link hinge by a
+        # fixed tendon θ − q (the spring); the link joints are the hinges no motor drives
+        driven = {int(model.actuator_trnid[a, 0]) for a in range(model.nu)}
+        springs = {}
+        for t in range(model.ntendon):
+            adr, num = model.tendon_adr[t], model.tendon_num[t]
+            joints = [int(model.wrap_objid[k]) for k in range(adr, adr + num)]
+            rotors = [j for j in joints if j in driven]
+            links = [j for j in joints if j not in driven]
+            if num == 2 and len(rotors) == 1 and len(links) == 1:
+                springs[links[0]] = (rotors[0], t)
+        links = [j for j in range(model.njnt) if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE and j not in driven]
+        missing = [model.joint(j).name for j in links if j not in springs]
+        if missing:
+            raise ValueError(f"{type(self).__name__}: link joint(s) {missing} have no spring tendon to a motor-driven rotor")
+        #: the rotor joint and the spring tendon of each link joint, in order
+        self.rotor_joints = tuple(model.joint(springs[j][0]).name for j in links)
+        self._spring_tendons = tuple(springs[j][1] for j in links)
+        return tuple(model.joint(j).name for j in links)
 
     # --- plant ------------------------------------------------------------------------------
 
@@ -154,20 +172,20 @@ class ElasticArmEnv(LimitCycleEnv):
         cfg = self.config
         for i, (link, rotor) in enumerate(zip(self.link_joints, self.rotor_joints, strict=True)):
             body = model.jnt_bodyid[model.joint(link).id]
-            if cfg.link_mass is not None:
+            if getattr(cfg, "link_mass", None) is not None:
                 model.body_mass[body] = cfg.link_mass[i]
-            if cfg.link_inertia is not None:
+            if getattr(cfg, "link_inertia", None) is not None:
                 model.body_inertia[body] = cfg.link_inertia[i]
             if cfg.motor_inertia is not None:
                 model.body_inertia[model.jnt_bodyid[model.joint(rotor).id]] = cfg.motor_inertia[i]
             if cfg.stiffness is not None:
-                model.tendon_stiffness[model.tendon(f"spring{i + 1}").id] = cfg.stiffness[i]
+                model.tendon_stiffness[self._spring_tendons[i]] = cfg.stiffness[i]
         self.rotor_qpos = np.array([model.joint(j).qposadr[0] for j in self.rotor_joints])
         self.rotor_dofs = np.array([model.joint(j).dofadr[0] for j in self.rotor_joints])
-        #: K [N m/rad] and B [kg m^2] of the plant, diagonal entries
-        self.stiffness = np.array([model.tendon_stiffness[model.tendon(f"spring{i + 1}").id] for i in range(3)])
-        self.motor_inertia = np.array([model.body_inertia[model.jnt_bodyid[model.joint(j).id]][1]
-                                       for j in self.rotor_joints])
+        #: K [N m/rad] and B [kg m^2] of the plant, diagonal entries (a rotor's inertia about
+        #: its hinge axis)
+        self.stiffness = model.tendon_stiffness[list(self._spring_tendons)].copy()
+        self.motor_inertia = np.array([_axial_inertia(model, model.joint(j).id) for j in self.rotor_joints])
 
     def physical_energy(self) -> float:
         q, qdot = self.link_state()
@@ -201,17 +219,21 @@ class ElasticArmEnv(LimitCycleEnv):
             q_star = ConstrainedMinimizer(model, constraint).solve(potential, q_star)
             eta_d = cfg.eta_d
         else:
-            eta_d = q_star + model.gravity(q_star) / self.stiffness
-        potential = ElasticPotential(model, self.stiffness, eta_d)
-        hess = potential.hessian(q_star)
-        if np.linalg.eigvalsh(hess).min() <= 0.0:
+            eta_d = self.held_motor_position(q_star)
+        return LimitCycleTask(model, constraint, self._spring_potential(q_star, eta_d), q_star, cfg.schedule)
+
+    def _spring_potential(self, q_star: np.ndarray, eta_d: np.ndarray) -> ElasticPotential:
+        """U(η_d, ·), checked to have a minimum at q* (Paper E assumption (5)); η_d becomes
+        the plant's set point."""
+        potential = ElasticPotential(self.dynamics, self.stiffness, eta_d)
+        if np.linalg.eigvalsh(potential.hessian(q_star)).min() <= 0.0:
             raise ValueError(
                 f"q*={q_star.tolist()} is not a minimum of U(eta_d, q): the springs do not hold the arm there "
                 "(Paper E assumption (5)); choose a stiffer spring or another q_star"
             )
         #: η_d [rad], the motor-side set point of Paper E
         self.eta_d = eta_d
-        return LimitCycleTask(model, constraint, potential, q_star, cfg.schedule)
+        return potential
 
     def _equilibrium_above_base(self, constraint: EndEffectorHeightOrientation) -> np.ndarray:
         model = self.dynamics
@@ -234,11 +256,15 @@ class ElasticArmEnv(LimitCycleEnv):
         """θ that holds the links at rest at q: K(θ − q) = g(q)."""
         return q + self.dynamics.gravity(q) / self.stiffness
 
+    def _paper_start(self) -> np.ndarray:
+        """The links' angles of the ``"paper"`` start [rad] (held at rest by the springs)."""
+        return self.task.q_bar + PAPER_START_OFFSET
+
     def _initial_state(self, name: str) -> tuple[np.ndarray, np.ndarray]:
         qpos, qvel = np.zeros(self.model.nq), np.zeros(self.model.nv)
         q_star = self.task.q_bar
         if name == "paper":
-            q = q_star + PAPER_START_OFFSET
+            q = self._paper_start()
             theta = self.held_motor_position(q)
         elif name == "equilibrium":
             q, theta = q_star.copy(), self.eta_d.copy()
@@ -248,8 +274,20 @@ class ElasticArmEnv(LimitCycleEnv):
             z = np.linalg.svd(jac)[2][-1]
             s = rng.choice([-1.0, 1.0]) * rng.uniform(*RANDOM_START_ALONG)
             q = project_to_submanifold(self.task.constraint, self.dynamics, q_star + s * z)
-            q = q + sigma * rng.standard_normal(3)
-            theta = self.held_motor_position(q) + sigma * rng.standard_normal(3)
-            qvel[self.link_dofs] = sigma * rng.standard_normal(3)
+            n = len(q)
+            q = q + sigma * rng.standard_normal(n)
+            theta = self.held_motor_position(q) + sigma * rng.standard_normal(n)
+            qvel[self.link_dofs] = sigma * rng.standard_normal(n)
         qpos[self.link_qpos], qpos[self.rotor_qpos] = q, theta
         return qpos, qvel
+
+
+def _axial_inertia(model: mujoco.MjModel, joint: int) -> float:
+    """The inertia [kg m^2] of a hinge's body about the hinge axis (through the body's centre
+    of mass, where the rotors have theirs)."""
+    body = model.jnt_bodyid[joint]
+    rot = np.zeros(9)
+    mujoco.mju_quat2Mat(rot, model.body_iquat[body])
+    rot = rot.reshape(3, 3)
+    axis = model.jnt_axis[joint]
+    return float(axis.dot(rot @ np.diag(model.body_inertia[body]) @ rot.T @ axis))

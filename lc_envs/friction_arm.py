@@ -19,8 +19,8 @@ import mujoco
 import numpy as np
 
 from lc_envs.base_env import LimitCycleEnv
-from lc_envs.config import EnvConfig
-from lc_envs.constraints import JointCoupling
+from lc_envs.config import MjcfConfig
+from lc_envs.constraints import JointCoupling, project_to_submanifold
 from lc_envs.nullspace import nullspace_base
 from lc_envs.potentials import QuadraticPotential
 from lc_envs.tasks import LimitCycleTask
@@ -36,8 +36,8 @@ RANDOM_START_ALONG = (0.08, 0.15)  # rad along the submanifold, either direction
 
 
 @dataclasses.dataclass
-class FrictionArmConfig(EnvConfig):
-    """Keyword arguments of FrictionArmEnv (on top of :class:`~lc_envs.config.EnvConfig`);
+class FrictionArmConfig(MjcfConfig):
+    """Keyword arguments of FrictionArmEnv (on top of :class:`~lc_envs.config.MjcfConfig`);
     n is the number of link joints of the MJCF file.
 
     Attributes:
@@ -128,7 +128,7 @@ class FrictionArmEnv(LimitCycleEnv):
     above ``max_joint_velocity``; the reason in ``info``).
 
     ## Arguments
-    The keywords of :class:`FrictionArmConfig` and :class:`~lc_envs.config.EnvConfig`, and
+    The keywords of :class:`FrictionArmConfig` and :class:`~lc_envs.config.MjcfConfig`, and
     ``render_mode``, ``width``, ``height``, ``camera_name`` (``"side"``, ``"track"`` or None;
     an MJCF file without a ``"side"`` camera renders from the free camera by default).
 
@@ -189,19 +189,22 @@ class FrictionArmEnv(LimitCycleEnv):
 
     def _initial_state(self, name: str) -> tuple[np.ndarray, np.ndarray]:
         qpos, qvel = np.zeros(self.model.nq), np.zeros(self.model.nv)
-        constraint = self.task.constraint
-        z, _ = nullspace_base(constraint.A)
-        q_d = self.config.q_d
+        constraint, q_bar = self.task.constraint, self.task.q_bar
+        _, jac = constraint.value_jacobian(self.dynamics, q_bar)
+        z, _ = nullspace_base(jac)
         if name == "paper":
-            off = np.linalg.lstsq(constraint.A, np.full(constraint.dim, PAPER_START_OFF), rcond=None)[0]
-            q = q_d + PAPER_START_ALONG * z + off
+            off = np.linalg.lstsq(jac, np.full(constraint.dim, PAPER_START_OFF), rcond=None)[0]
+            q = q_bar + PAPER_START_ALONG * z + off
         elif name == "equilibrium":
-            q = q_d.copy()
+            q = q_bar.copy()
         else:
             rng, sigma = self.np_random, self.config.reset_noise_scale
             along = rng.choice([-1.0, 1.0]) * rng.uniform(*RANDOM_START_ALONG)
-            n = len(q_d)
-            q = q_d + along * z + sigma * rng.standard_normal(n)
+            q = q_bar + along * z
+            if not constraint.constant_jacobian:
+                q = project_to_submanifold(constraint, self.dynamics, q)
+            n = len(q_bar)
+            q = q + sigma * rng.standard_normal(n)
             qvel[self.link_dofs] = sigma * rng.standard_normal(n)
         qpos[self.link_qpos] = q
         return qpos, qvel

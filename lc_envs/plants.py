@@ -39,9 +39,14 @@ steps).
 
 from __future__ import annotations
 
+from typing import Any
+
+import numpy as np
+
 from lc_envs.registration import Plant
 
-__all__ = ["ELASTIC_ARM", "ELASTIC_ARM_PLANT", "FRICTION_ARM", "FRICTION_ARM_PLANT", "PLANT_IDS", "SHIPPED_PLANTS"]
+__all__ = ["ARM", "ARM_PLANT", "ELASTIC_ARM", "ELASTIC_ARM_PLANT", "ELASTIC_JOINT_ARM", "ELASTIC_JOINT_ARM_PLANT",
+           "FRICTION_ARM", "FRICTION_ARM_PLANT", "PAPER_PLANTS", "PLANT_IDS", "ROBOT_PLANTS", "SHIPPED_PLANTS"]
 
 _D_S = (60.0, 50.0, 66.0, 51.0, 51.0)
 _K_S = (2.5, 2.0, 1.5, 1.0, 1.0)
@@ -79,8 +84,88 @@ FRICTION_ARM_PLANT = Plant(
     residual_scale={"motor": 2.0, "link": 2.0},
 )
 
+#: rates [1/s] of Arm-v0's default sliding gains: x converges at D_s, the sliding variable at
+#: up to K_s / Λx (module docstring)
+ARM_SLIDING_RATE = 400.0
+ARM_D_S = 40.0
+
+
+def constraint_inertia(env) -> np.ndarray:
+    """1 / diag(J M⁻¹ Jᵀ) at the task's q̄ [units of Λx]: each constraint coordinate's inertia
+    with the others free (between the extreme eigenvalues of Λx)."""
+    task = env.task
+    q = task.q_bar
+    _, jac = task.constraint.value_jacobian(env.dynamics, q)
+    return 1.0 / np.einsum("ij,ij->i", jac.dot(env.dynamics.mass_matrix_inverse(q)), jac)
+
+
+def arm_friction_gains(env) -> dict[str, Any]:
+    """friction-lc on Arm-v0: Paper F's K_H, κ, Q_s and P (rates that do not depend on the
+    robot's size at the default amplitude and period), and K_s = 40 1/s × 1/diag(J M⁻¹ Jᵀ),
+    D_s = 20 1/s."""
+    n = len(env.task.q_bar)
+    return {"K_H": 5.0, "kappa": 30.0, "Q_s": 0.07, "D_s": ARM_D_S,
+            "K_s": (ARM_SLIDING_RATE * constraint_inertia(env)).tolist(), "P": [10.0] * n + [1.0] * n}
+
+
+def arm_rigid_gains(env) -> dict[str, Any]:
+    """rigid-lc on Arm-v0: friction-lc's proportional action, K_x = K_s D_s, D_x = K_s."""
+    k_s = ARM_SLIDING_RATE * constraint_inertia(env)
+    return {"K_H": 5.0, "K_x": (k_s * ARM_D_S).tolist(), "D_x": k_s.tolist()}
+
+
+ARM_PLANT = Plant(
+    id="lc_envs/Arm-v0",
+    env_class="lc_envs.robot_arm:RobotArmEnv",
+    max_episode_steps=20_000,
+    controllers={"friction-lc": arm_friction_gains, "rigid-lc": arm_rigid_gains},
+    conditions=("nominal", "model-mass+20%", "delay-3", "obs-noise"),
+    residual_base="friction-lc",
+    residual_scale={"motor": 1.0, "link": 1.0},
+)
+
+#: ElasticJointArm-v0's constraint-space bandwidth [rad/s] and damping ratio, and its
+#: virtual motor's (Paper E's K_x = 400, D_x = 36 and K_η = 100, D_η = 16 at B = 0.6325)
+ELASTIC_OMEGA_X, ELASTIC_ZETA_X = 20.0, 0.9
+ELASTIC_OMEGA_ETA = 12.6
+
+
+def arm_elastic_gains(env) -> dict[str, Any]:
+    """elastic-lc on ElasticJointArm-v0: Paper E's torque loop (K_τ = 1600 1/s², D_τ = 64 1/s),
+    K_x = ω_x² Λ, D_x = 2 ζ ω_x Λ with Λ = 1/diag(J M⁻¹ Jᵀ), K_η = B ω_η², D_η = 2 ω_η B, and
+    K_H = 0.3 / H_d (Paper E's 0.3 1/J at H_d = 1 J)."""
+    lam = constraint_inertia(env)
+    b = env.motor_inertia
+    return {"K_x": (ELASTIC_OMEGA_X**2 * lam).tolist(), "D_x": (2.0 * ELASTIC_ZETA_X * ELASTIC_OMEGA_X * lam).tolist(),
+            "K_tau": 1600.0, "D_tau": 64.0, "K_eta": (ELASTIC_OMEGA_ETA**2 * b).tolist(),
+            "D_eta": (2.0 * ELASTIC_OMEGA_ETA * b).tolist(), "K_H": 0.3 / env.task.schedule(0.0), "alpha": 0.0}
+
+
+def arm_cascaded_gains(env) -> dict[str, Any]:
+    """cascaded on ElasticJointArm-v0: elastic-lc's K_x, D_x, Paper E's Fig. 9 torque loop and
+    ElasticArm's K_H = 5 s/rad²."""
+    lam = constraint_inertia(env)
+    return {"K_x": (ELASTIC_OMEGA_X**2 * lam).tolist(), "D_x": (2.0 * ELASTIC_ZETA_X * ELASTIC_OMEGA_X * lam).tolist(),
+            "K_H": 5.0, "K_tau": 1e4, "D_tau": 160.0, "feedforward": "none"}
+
+
+ELASTIC_JOINT_ARM_PLANT = Plant(
+    id="lc_envs/ElasticJointArm-v0",
+    env_class="lc_envs.elastic_robot_arm:ElasticRobotArmEnv",
+    max_episode_steps=20_000,
+    controllers={"elastic-lc": arm_elastic_gains, "cascaded": arm_cascaded_gains},
+    conditions=("nominal", "model-mass+10%", "delay-3", "obs-noise"),
+    residual_base="elastic-lc",
+    residual_scale={"motor": 1.0, "link": 1.0},
+)
+
+#: the papers' plants, which the tests, tables and benchmarks run every controller on
+PAPER_PLANTS = (ELASTIC_ARM_PLANT, FRICTION_ARM_PLANT)
+#: the plants of any robot arm from its URDF (:mod:`lc_envs.robot_arm`, :mod:`lc_envs.elastic_robot_arm`)
+ROBOT_PLANTS = (ARM_PLANT, ELASTIC_JOINT_ARM_PLANT)
 #: the plants ``import lc_envs`` registers, in the order tables and benchmarks list them
-SHIPPED_PLANTS = (ELASTIC_ARM_PLANT, FRICTION_ARM_PLANT)
+SHIPPED_PLANTS = PAPER_PLANTS + ROBOT_PLANTS
 ELASTIC_ARM, FRICTION_ARM = ELASTIC_ARM_PLANT.id, FRICTION_ARM_PLANT.id
-#: the ids of the shipped plants
-PLANT_IDS = tuple(p.id for p in SHIPPED_PLANTS)
+ARM, ELASTIC_JOINT_ARM = ARM_PLANT.id, ELASTIC_JOINT_ARM_PLANT.id
+#: the ids of the papers' plants
+PLANT_IDS = tuple(p.id for p in PAPER_PLANTS)

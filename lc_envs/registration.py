@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import dataclasses
 import warnings
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import gymnasium as gym
@@ -46,7 +46,8 @@ class Plant:
         kwargs: environment keywords that make the class this plant (an MJCF file, a
             desired configuration); ``gym.make`` keywords override them.
         controllers: controller name -> its default gains for this plant (keywords of the
-            controller's gains class, :mod:`baselines.gains`).
+            controller's gains class, :mod:`baselines.gains`), or a function of the
+            environment that returns them (for a plant whose robot is a keyword).
         conditions: the names of the imperfection conditions the designs are compared under
             on this plant (:mod:`baselines.conditions`), ``"nominal"`` first.
         residual_base: the controller the residual id puts the agent's action on.
@@ -60,7 +61,7 @@ class Plant:
     id: str
     env_class: str
     max_episode_steps: int
-    controllers: Mapping[str, Mapping[str, Any]]
+    controllers: Mapping[str, Mapping[str, Any] | Callable[[gym.Env], Mapping[str, Any]]]
     conditions: tuple[str, ...] = ("nominal",)
     kwargs: Mapping[str, Any] = dataclasses.field(default_factory=dict)
     residual_base: str | None = None

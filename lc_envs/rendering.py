@@ -49,14 +49,13 @@ def camera_names(xml_path: str) -> tuple[str, ...]:
     return tuple(c.get("name") for c in ElementTree.parse(xml_path).iter("camera") if c.get("name"))
 
 
-def resolve_camera(camera_name: str | None, xml_path: str) -> str | None:
-    """The camera to render from: ``camera_name`` if the file has it, None (the free camera)
-    for :data:`DEFAULT_CAMERA` in a file without it.
+def resolve_camera(camera_name: str | None, cameras: tuple[str, ...]) -> str | None:
+    """The camera to render from: ``camera_name`` if the plant has it (``cameras``), None
+    (the free camera) for :data:`DEFAULT_CAMERA` on a plant without it.
 
     Raises:
-        ValueError: for another name the file lacks.
+        ValueError: for another name the plant lacks.
     """
-    cameras = camera_names(xml_path)
     if camera_name is None or camera_name in cameras:
         return camera_name
     if camera_name == DEFAULT_CAMERA:

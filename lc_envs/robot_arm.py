@@ -1,0 +1,264 @@
+"""Paper F's task on any fixed-base robot arm from its URDF (``lc_envs/Arm-v0``).
+
+The robot is a catalogue name or a URDF path (:mod:`lc_envs.robots`); the joints that take
+part move, the others are locked. The plant is generated from the same reduced Pinocchio
+model the controllers use (:mod:`lc_envs.robots.mjcf`), with the URDF's joint limits, joint
+friction (``<dynamics damping friction>``, or given) and torque limits (``effort``, or given).
+The constraint is declared from a vocabulary of terms (:mod:`lc_envs.constraint_spec`), the
+energy is Paper F's with the virtual potential U = ½ k_n ‖q − q_d‖².
+
+Defaults that follow from the robot, stated once:
+
+- q_d: the catalogue's ready pose, or the middle of each joint's limits (0 without limits);
+- the constraint: Paper F (27) about q_d with the first joint free and the second coupled
+  to it with factor 1 (:func:`~lc_envs.constraint_spec.default_spec`);
+- k_n = Λn(q̄) (2π / T)² with T = :data:`DEFAULT_PERIOD`: the small oscillation along the
+  submanifold has period T whatever the robot's size (Λn = Z M Zᵀ, the nullspace inertia);
+- H_d = ½ k_n (:data:`DEFAULT_AMPLITUDE`)²: an amplitude of 0.1 rad along the submanifold,
+  FrictionArm's at its defaults;
+- energy_weight = 1/H_d², FrictionArm's 25 J⁻² at 0.2 J.
+
+The environment is documented in the form of Gymnasium's MuJoCo v5 environments in
+:class:`RobotArmEnv`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import mujoco
+import numpy as np
+
+from lc_envs.config import EnvConfig
+from lc_envs.constrained_minimum import ConstrainedMinimizer
+from lc_envs.constraint_spec import build_constraint
+from lc_envs.constraints import Constraint
+from lc_envs.dynamics import RigidBodyModel
+from lc_envs.friction_arm import FrictionArmEnv
+from lc_envs.nullspace import nullspace_base
+from lc_envs.potentials import QuadraticPotential
+from lc_envs.robots import ArmDescription, compile_arm
+from lc_envs.schedule import EnergySchedule
+from lc_envs.tasks import LimitCycleTask
+from lc_envs.validation import as_scalar, as_vector
+
+__all__ = ["DEFAULT_AMPLITUDE", "DEFAULT_PERIOD", "RobotArmConfig", "RobotArmEnv", "RobotConfig", "RobotPlant",
+           "check_gravity_torque", "stiffness_along"]
+
+#: period [s] of the small oscillation along the submanifold that the default k_n gives
+DEFAULT_PERIOD = 0.5
+#: amplitude [rad] along the submanifold of the default H_d
+DEFAULT_AMPLITUDE = 0.1
+
+
+@dataclasses.dataclass
+class RobotConfig(EnvConfig):
+    """The keywords every robot-arm plant takes (on top of :class:`~lc_envs.config.EnvConfig`);
+    n is the number of moving joints. None: the default the module docstring states.
+
+    Attributes:
+        robot: a catalogue name (``panda``, ``ur5``, ``talos_left_arm``, ``so101``; needs the
+            ``[robots]`` extra) or the path of a URDF file.
+        joints: the moving joints, base to tip (None: the catalogue's, or every revolute
+            joint of the URDF).
+        locked: angles [rad] of locked joints by name (others: the middle of their limits).
+        q_d: the configuration the task is built about [rad], n values within the joint
+            limits: the virtual potential's minimum (Arm), the springs' equilibrium q*
+            (ElasticJointArm).
+        constraint: the constraint spec, a list of terms (:mod:`lc_envs.constraint_spec`).
+        torque_limit: [N m], one or n values (None: the URDF's effort limits).
+    """
+
+    robot: str = "panda"
+    joints: list | None = None
+    locked: dict | None = None
+    q_d: list | None = None
+    constraint: list | None = None
+    H_d: float | list | None = None
+    episode_seconds: float = 20.0
+    energy_weight: float | None = None
+    constraint_weight: float = 400.0
+    effort_weight: float = 1e-3
+    torque_limit: float | list | None = None
+
+    def validate(self) -> None:
+        # H_d and the energy weight may follow from the robot: placeholders until derive_energy()
+        self._derived = {name for name in ("H_d", "energy_weight") if getattr(self, name) is None}
+        for name in self._derived:
+            setattr(self, name, 1.0)
+        super().validate()
+
+    def resolve(self, arm: ArmDescription) -> None:
+        """Fill in the defaults that come from the robot and check q_d and the torque limits."""
+        n = len(arm.joint_names)
+        if self.q_d is None:
+            if arm.entry is not None and self.joints is None:
+                self.q_d = list(arm.entry.q_d)
+            else:
+                self.q_d = [0.5 * (lo + hi) if np.isfinite(lo) and np.isfinite(hi) else 0.0
+                            for lo, hi in zip(arm.lower, arm.upper, strict=True)]
+        self.q_d = as_vector(self.q_d, n, "q_d")
+        for i, name in enumerate(arm.joint_names):
+            if not arm.lower[i] <= self.q_d[i] <= arm.upper[i]:
+                raise ValueError(f"q_d[{i}] = {self.q_d[i]:g} rad is outside the limits of joint {name!r} "
+                                 f"[{arm.lower[i]:g}, {arm.upper[i]:g}]")
+        if self.torque_limit is None:
+            missing = [name for name, e in zip(arm.joint_names, arm.effort, strict=True) if not np.isfinite(e)]
+            if missing:
+                raise ValueError(f"torque_limit: the URDF gives no effort limit for {', '.join(missing)}; pass torque_limit")
+            self.torque_limit = arm.effort.tolist()
+        self.torque_limit = as_vector(self.torque_limit, n, "torque_limit", low=0.0, low_inclusive=False)
+
+    def derive_energy(self, stiffness_along: float) -> None:
+        """H_d = ½ k (0.1 rad)² with k the potential's stiffness along the submanifold [N m/rad],
+        and the energy weight 1/H_d², where they follow from the robot."""
+        if "H_d" in self._derived:
+            self.H_d = 0.5 * stiffness_along * DEFAULT_AMPLITUDE**2
+            self.schedule = EnergySchedule(self.H_d)
+        if "energy_weight" in self._derived:
+            self.energy_weight = 1.0 / self.schedule(0.0) ** 2
+
+
+@dataclasses.dataclass
+class RobotArmConfig(RobotConfig):
+    """Keyword arguments of RobotArmEnv (on top of :class:`RobotConfig`).
+
+    Attributes:
+        k_n: stiffness of the virtual potential [N m/rad] (> 0).
+        mass_scale: factor on every link mass and inertia of the plant (one or n, > 0).
+        viscous_friction: f_v [N m s/rad], one or n values >= 0 (None: the catalogue's, or
+            the URDF's damping).
+        coulomb_friction: f_c [N m], one or n values >= 0 (None: the catalogue's, or the
+            URDF's friction).
+    """
+
+    k_n: float | None = None
+    mass_scale: float | list = 1.0
+    viscous_friction: float | list | None = None
+    coulomb_friction: float | list | None = None
+
+    def validate(self) -> None:
+        super().validate()
+        if self.k_n is not None:
+            self.k_n = as_scalar(self.k_n, "k_n", low=0.0, low_inclusive=False)
+
+    def resolve(self, arm: ArmDescription) -> None:
+        super().resolve(arm)
+        if arm.entry is not None and arm.entry.friction is not None:
+            f_v, f_c = arm.entry.friction
+            self.viscous_friction = f_v if self.viscous_friction is None else self.viscous_friction
+            self.coulomb_friction = f_c if self.coulomb_friction is None else self.coulomb_friction
+
+    def validate_dims(self, n: int) -> None:
+        self.mass_scale = as_vector(self.mass_scale, n, "mass_scale", low=0.0, low_inclusive=False)
+        for name in ("viscous_friction", "coulomb_friction"):
+            value = getattr(self, name)
+            if value is not None:
+                setattr(self, name, as_vector(value, n, name, low=0.0))
+
+
+def check_gravity_torque(model: RigidBodyModel, q: np.ndarray, torque_limit: np.ndarray) -> None:
+    """Raise ValueError if a motor cannot hold the arm against gravity at q (g_i(q) > limit_i)."""
+    g = model.gravity(q)
+    for name, gi, limit in zip(model.joint_names, g, torque_limit, strict=True):
+        if abs(gi) > limit:
+            raise ValueError(f"torque_limit: joint {name!r} needs {abs(gi):.3g} N m to hold the arm against gravity "
+                             f"at the equilibrium, above its limit of {limit:.3g} N m (raise torque_limit, or choose "
+                             "another q_d)")
+
+
+class RobotPlant:
+    """The plant-source hooks of :class:`~lc_envs.base_env.LimitCycleEnv` for a robot from its
+    URDF, shared by the robot-arm plants (a mixin before the plant class)."""
+
+    def _plant_source(self) -> str:
+        cfg = self.config
+        #: the robot: its reduced Pinocchio model, joints, limits and visuals
+        self.arm = ArmDescription(cfg.robot, cfg.joints, cfg.locked)
+        cfg.resolve(self.arm)
+        self.xml_path = None
+        return self.arm.urdf_path
+
+    def _camera_names(self) -> tuple[str, ...]:
+        return ("side", "track")
+
+    def _rigid_body_model(self, model: mujoco.MjModel) -> RigidBodyModel:
+        return RigidBodyModel(self.arm.model, model)
+
+    def _task_point(self, constraint: Constraint, potential) -> np.ndarray:
+        """q̄: q_d where the constraint holds there, else the potential's constrained minimum;
+        checked against the joint limits and the torque limits (gravity)."""
+        model, q_d = self.dynamics, self.config.q_d
+        q_bar = q_d
+        if np.linalg.norm(constraint.value(model, q_d)) > 1e-10:
+            q_bar = ConstrainedMinimizer(model, constraint).solve(potential, q_d)
+        for i, name in enumerate(self.link_joints):
+            if not self.arm.lower[i] <= q_bar[i] <= self.arm.upper[i]:
+                raise ValueError(f"constraint: its point nearest q_d puts joint {name!r} at {q_bar[i]:g} rad, outside "
+                                 f"its limits [{self.arm.lower[i]:g}, {self.arm.upper[i]:g}]")
+        check_gravity_torque(model, q_bar, self.torque_limit)
+        return q_bar
+
+
+def stiffness_along(model: RigidBodyModel, constraint: Constraint, q: np.ndarray, hessian: np.ndarray) -> tuple[float, float]:
+    """(Z ∇²U Zᵀ [N m/rad], Λn = Z M Zᵀ [kg m^2]) at q, with the unit nullspace base Z."""
+    z, _ = nullspace_base(constraint.value_jacobian(model, q)[1])
+    return float(z.dot(hessian).dot(z)), float(z.dot(model.mass_matrix(q)).dot(z))
+
+
+class RobotArmEnv(RobotPlant, FrictionArmEnv):
+    """Paper F's limit-cycle task on a robot arm from its URDF.
+
+    ## Description
+    The joints of a robot description that take part (``joints``, the others locked) with a
+    motor each, the URDF's joint limits and joint friction, no contacts. The task is a
+    constraint declared from terms (``constraint``; by default Paper F (27) about q_d: the
+    first joint free, the second coupled to it, every other joint held) and Paper F's energy
+    with U = ½ k_n ‖q − q_d‖²; the defaults that follow from the robot are listed in
+    :mod:`lc_envs.robot_arm`. ``friction-lc`` and ``rigid-lc`` apply (their default gains:
+    :mod:`lc_envs.plants`).
+
+    ## Action Space
+    ``Box(-torque_limit, torque_limit, (n,), float32)``: the joint torques τ [N m] (default
+    limits: the URDF's ``effort``), clipped to the limit and applied in float64.
+
+    ## Observation Space
+    ``Box(-inf, inf, (2n + 1,), float64)``: ``q`` [0:n] [rad], ``qdot`` [n:2n] [rad/s],
+    ``H_d`` [2n] [J], as FrictionArm's.
+
+    ## Rewards
+    As FrictionArm's (:mod:`lc_envs.reward`), with the energy weight 1/H_d² by default.
+
+    ## Starting State
+    As FrictionArm's: ``"paper"`` 0.1 rad along the submanifold and 0.05 off it (in units of
+    x; exactly for joint terms, to first order for frame terms), ``"equilibrium"`` at rest at
+    q̄, ``"random"`` 0.08 to 0.15 rad along it (brought back onto the submanifold for frame
+    terms) plus noise of std ``reset_noise_scale``.
+
+    ## Episode End
+    Termination: never. Truncation: after ``episode_seconds`` (default 20 s), or when the
+    simulation diverges (the reason in ``info``).
+
+    ## Arguments
+    The keywords of :class:`RobotArmConfig`, :class:`RobotConfig` and :class:`~lc_envs.config.EnvConfig`, and
+    ``render_mode``, ``width``, ``height``, ``camera_name`` (``"side"``, ``"track"`` or None).
+
+    ## Version History
+    - v0: initial version.
+    """
+
+    config_class = RobotArmConfig
+
+    def _compile_model(self) -> mujoco.MjModel:
+        return compile_arm(self.arm, self.config.q_d, timestep=self._physics_dt or 1e-3)
+
+    def _build_task(self) -> LimitCycleTask:
+        cfg = self.config
+        model = self.dynamics
+        constraint = build_constraint(cfg.constraint, model, cfg.q_d)
+        q_bar = self._task_point(constraint, QuadraticPotential(1.0, cfg.q_d))
+        if cfg.k_n is None:
+            _, nullspace_inertia = stiffness_along(model, constraint, q_bar, np.eye(len(q_bar)))
+            cfg.k_n = nullspace_inertia * (2.0 * np.pi / DEFAULT_PERIOD) ** 2
+        cfg.derive_energy(cfg.k_n)
+        return LimitCycleTask(model, constraint, QuadraticPotential(cfg.k_n, cfg.q_d), q_bar, cfg.schedule)
