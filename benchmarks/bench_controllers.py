@@ -1,13 +1,15 @@
 """Cost of one closed-loop control tick of each analytic controller, against the raw physics.
 
-    python benchmarks/bench_controllers.py [--steps 5000] [--profile NAME]
+    python benchmarks/bench_controllers.py [--steps 5000] [--profile NAME] [--robots]
 
 Runs each controller in closed loop from the paper start (unwrapped environment) and times,
 per control tick, ``controller.act(obs)`` and ``env.step(u)`` separately (median over 5
 blocks), and in the same run the raw physics of a control tick (``mujoco.mj_step`` x
 ``frame_skip`` on the same model). The table gives µs and the ratios to the raw physics:
 those are what to compare across machines. ``--profile NAME`` prints where the time of that
-controller's ``act`` goes (cProfile, top functions by own time).
+controller's ``act`` goes (cProfile, top functions by own time). ``--robots`` measures the
+catalogue robots instead (``friction-lc`` on ``lc_envs/Arm-v0``, ``elastic-lc`` on
+``lc_envs/ElasticJointArm-v0``; needs the ``[robots]`` extra).
 """
 
 from __future__ import annotations
@@ -23,18 +25,20 @@ import numpy as np
 from baselines import controller_names, make_controller
 from baselines.registry import ADAPTATION_SUFFIX
 from lc_envs import PLANT_IDS
+from lc_envs.plants import ARM, ELASTIC_JOINT_ARM
 from lc_envs.registration import make_env
+from lc_envs.robots import CATALOGUE
 
 BLOCKS = 10
 
 
-def bench(env_id: str, name: str, steps: int) -> tuple[float, float, float]:
+def bench(env_id: str, name: str, steps: int, **env_kwargs) -> tuple[float, float, float]:
     """(µs of the raw physics, of act, of env.step) per control tick, measured in turns.
 
     Blocks of closed-loop ticks alternate with blocks of raw ``mj_step`` x frame_skip on a
     copy of the plant's data, so that the ratios hold however the machine's speed drifts.
     """
-    env = make_env(env_id, episode_seconds=1e9).unwrapped
+    env = make_env(env_id, episode_seconds=1e9, **env_kwargs).unwrapped
     ctrl = make_controller(name, env)
     obs, _ = env.reset(seed=0)
     ctrl.reset(obs)
@@ -78,6 +82,7 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=5000, help="control ticks per measurement")
     parser.add_argument("--profile", help="controller name to profile")
+    parser.add_argument("--robots", action="store_true", help="the catalogue robots instead of the papers' plants")
     args = parser.parse_args(argv)
     if args.profile:
         base = args.profile.removesuffix(ADAPTATION_SUFFIX)
@@ -87,11 +92,16 @@ def main(argv: list[str] | None = None) -> None:
     print("| env | controller | raw physics [µs] | env.step [µs] | act [µs] | closed loop [µs] | "
           "env.step / raw | act / raw | closed loop / raw |")
     print("|---|---|---|---|---|---|---|---|---|")
-    for env_id in PLANT_IDS:
-        for name in [n + suffix for n in controller_names(env_id) for suffix in ("", ADAPTATION_SUFFIX)]:
-            raw, act, step = bench(env_id, name, args.steps)
-            print(f"| {env_id} | {name} | {raw:.1f} | {step:.1f} | {act:.1f} | {act + step:.1f} | "
-                  f"{step / raw:.2f} | {act / raw:.2f} | {(act + step) / raw:.2f} |")
+    if args.robots:
+        rows = [(env_id, name, {"robot": robot}, f"{env_id} ({robot})")
+                for robot in CATALOGUE for env_id, name in ((ARM, "friction-lc"), (ELASTIC_JOINT_ARM, "elastic-lc"))]
+    else:
+        rows = [(env_id, n + suffix, {}, env_id)
+                for env_id in PLANT_IDS for n in controller_names(env_id) for suffix in ("", ADAPTATION_SUFFIX)]
+    for env_id, name, kwargs, label in rows:
+        raw, act, step = bench(env_id, name, args.steps, **kwargs)
+        print(f"| {label} | {name} | {raw:.1f} | {step:.1f} | {act:.1f} | {act + step:.1f} | "
+              f"{step / raw:.2f} | {act / raw:.2f} | {(act + step) / raw:.2f} |")
 
 
 if __name__ == "__main__":

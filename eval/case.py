@@ -93,3 +93,5 @@ class Scenario:
     floquet: bool = True
     #: the first seed when the command line gives none (e.g. seeds no training run used)
     first_seed: int = 0
+    #: one figure per case with its energy, its constraint and a frame of the arm (robot scenarios)
+    robot_figures: bool = False

@@ -15,7 +15,7 @@ import numpy as np  # noqa: E402
 from eval.trajectory import Trajectory  # noqa: E402
 
 __all__ = ["plot_design_bars", "plot_energy_comparison", "plot_envelope_boundaries", "plot_envelope_maps",
-           "plot_episode", "plot_kinetic_energy_split", "plot_learning_curves", "plot_sweep", "slug"]
+           "plot_episode", "plot_kinetic_energy_split", "plot_learning_curves", "plot_robot", "plot_sweep", "slug"]
 
 
 def slug(name: str) -> str:
@@ -44,6 +44,31 @@ def plot_episode(traj: Trajectory, title: str, path: Path) -> Path:
     # legends beside the panels, where they hide no curve
     for ax in axes[2:]:
         ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small", borderaxespad=0.0)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_robot(traj: Trajectory, frame: np.ndarray | None, title: str, path: Path) -> Path:
+    """H with H_d, ‖x‖ over time, and a frame of the arm at the end of the episode (None: no
+    frame, e.g. without an offscreen renderer)."""
+    fig = plt.figure(figsize=(11, 4.2))
+    grid = fig.add_gridspec(2, 2, width_ratios=(1.6, 1.0))
+    energy, constraint = fig.add_subplot(grid[0, 0]), fig.add_subplot(grid[1, 0])
+    energy.plot(traj.t, traj.H, label="H")
+    energy.plot(traj.t, traj.H_d, "k--", label="H_d")
+    energy.set_ylabel("energy [J]")
+    energy.legend(loc="upper right")
+    constraint.semilogy(traj.t, np.maximum(np.linalg.norm(traj.x, axis=1), 1e-12))
+    constraint.set_ylabel("‖x‖")
+    constraint.set_xlabel("time [s]")
+    picture = fig.add_subplot(grid[:, 1])
+    picture.axis("off")
+    if frame is not None:
+        picture.imshow(frame)
+        picture.set_title(f"t = {traj.t[-1]:.1f} s", fontsize="small")
     fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(path, dpi=110)

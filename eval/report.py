@@ -33,6 +33,7 @@ from eval.plots import (
     plot_envelope_maps,
     plot_episode,
     plot_kinetic_energy_split,
+    plot_robot,
     plot_sweep,
     slug,
 )
@@ -156,6 +157,12 @@ def _write_plots(scenario: Scenario, results: list[EpisodeResult], summary, out_
             first[r.case.name] = r
     if scenario.grid is not None:
         return _grid_plots(scenario, summary, plot_dir)
+    if scenario.robot_figures:
+        from eval.video import render_configuration  # rendering only where a figure needs a frame
+
+        return [plot_robot(r.trajectory, render_configuration(r.case, r.trajectory.q[-1]),
+                           f"{name} ({r.case.env_id}, {r.case.controller}, seed {r.seed})", plot_dir / f"{slug(name)}.png")
+                for name, r in first.items()]
     if all(c.design is not None and c.condition is not None for c in scenario.cases):
         return [_design_plot(scenario, summary, plot_dir)]
     if scenario.sweep is not None:

@@ -1,7 +1,8 @@
 """Named sets of evaluation cases (``lc-eval --scenario NAME``), with the expectations they check.
 
 The cases and scenarios are :mod:`eval.case`'s; the papers' scenarios are defined in
-:mod:`eval.scenarios_papers`, the others in :mod:`eval.scenarios_maps`. A new scenario is a
+:mod:`eval.scenarios_papers`, the catalogue robots' in :mod:`eval.scenarios_robots`, the others in
+:mod:`eval.scenarios_maps`. A new scenario is a
 :class:`Scenario` in one of them, listed in :data:`SCENARIOS`.
 """
 
@@ -25,13 +26,14 @@ from eval.scenarios_papers import (
     FRICTION_PAPER,
     FRICTION_SWEEP,
 )
+from eval.scenarios_robots import ROBOTS
 
 __all__ = ["SCENARIOS", "Case", "Grid", "Scenario", "Sweep", "get_scenario"]
 
 SCENARIOS: dict[str, Scenario] = {s.name: s for s in (DEFAULT, ELASTIC_PAPER, CASCADE_VARIANTS, DISCRETIZATION,
                                                       FRICTION_PAPER, FRICTION_BIGPUSH, FRICTION_SWEEP, *SWEEPS,
                                                       ENVELOPE_FRICTION_MAP, ENVELOPE_ELASTIC_MAP, BASIN,
-                                                      DESIGNS_ELASTIC, DESIGNS_FRICTION)}
+                                                      DESIGNS_ELASTIC, DESIGNS_FRICTION, ROBOTS)}
 
 
 def get_scenario(name: str) -> Scenario:

@@ -1,4 +1,4 @@
-"""Videos of evaluated cases: one real-time mp4 per case (``lc-eval --video``).
+"""Videos of evaluated cases: one real-time mp4 per case (``lc-eval --video``), and single frames.
 
 The episode is run again with ``render_mode="rgb_array_list"``, whose frames the plants take
 at ``RENDER_FPS`` per simulated second whatever the control period, under Gymnasium's
@@ -10,6 +10,8 @@ from __future__ import annotations
 import warnings
 from pathlib import Path
 
+import mujoco
+import numpy as np
 from gymnasium.wrappers import RecordVideo
 
 from eval.plots import slug
@@ -17,7 +19,10 @@ from eval.scenarios import Case
 from eval.trajectory import rollout
 from lc_envs.registration import make_env
 
-__all__ = ["record_video"]
+#: size [pixels] of a figure's frame
+FRAME_SIZE = 360
+
+__all__ = ["record_video", "render_configuration"]
 
 
 def record_video(case: Case, seed: int, directory: Path, camera_name: str = "side") -> Path:
@@ -50,3 +55,22 @@ def record_video(case: Case, seed: int, directory: Path, camera_name: str = "sid
     path = directory / f"{name}.mp4"
     (directory / f"{name}-episode-0.mp4").replace(path)
     return path
+
+
+def render_configuration(case: Case, q: np.ndarray, camera_name: str = "side") -> np.ndarray | None:
+    """A frame of ``case``'s plant with its link joints at q [rad] (None where offscreen
+    rendering is not available: the figure is drawn without it)."""
+    kwargs = {**case.env_kwargs, "render_mode": "rgb_array", "camera_name": camera_name, "width": FRAME_SIZE,
+              "height": FRAME_SIZE}
+    env = make_env(case.env_id, **kwargs)
+    try:
+        env.reset(seed=0)
+        plant = env.unwrapped
+        plant.data.qpos[plant.link_qpos] = q
+        mujoco.mj_forward(plant.model, plant.data)
+        return env.render()
+    except Exception as err:  # noqa: BLE001  (no GL context on this machine: EGL, OSMesa or a display)
+        warnings.warn(f"case {case.name!r}: no frame of the arm ({type(err).__name__}: {err})", stacklevel=2)
+        return None
+    finally:
+        env.close()

@@ -178,7 +178,8 @@ def test_a_frame_spec_gives_exact_jacobians(rng):
         x, jac, jac_dot = constraint.evaluate(model, q, qdot)
         fd_jac = np.column_stack([(constraint.value(model, q + h * e) - constraint.value(model, q - h * e)) / (2 * h)
                                   for e in np.eye(3)])
-        fd_jac_dot = (constraint.value_jacobian(model, q + h * qdot)[1] - constraint.value_jacobian(model, q - h * qdot)[1]) / (2 * h)
+        ahead, behind = constraint.value_jacobian(model, q + h * qdot)[1], constraint.value_jacobian(model, q - h * qdot)[1]
+        fd_jac_dot = (ahead - behind) / (2 * h)
         np.testing.assert_allclose(jac, fd_jac, atol=1e-7)
         np.testing.assert_allclose(jac_dot, fd_jac_dot, atol=1e-6)
         assert np.abs(jac_dot).max() > 1e-3  # a moving arm: J̇ is not the zero of a joint spec

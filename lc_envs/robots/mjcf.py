@@ -106,11 +106,11 @@ def arm_spec(arm: ArmDescription, q_view: np.ndarray, timestep: float = 1e-3,
         base = origins[1]
         for k, name in enumerate(arm.joint_names):
             # the rotor's centre of mass on its axis: no gravity torque, as in E(3b)
-            pos = base + [-0.3 * reach, 0.15 * reach * (k + 1) - 0.5 * reach, 0.0]
+            pos = base + [-0.4 * reach, 0.3 * reach + 0.06 * reach * k, 0.0]  # behind the arm, as seen from "side"
             rotor = spec.worldbody.add_body(name=rotor_joint(name), pos=pos, mass=1.0, ipos=[0.0, 0.0, 0.0],
                                             inertia=[motor_inertia[k]] * 3, explicitinertial=True)
             rotor.add_joint(name=rotor_joint(name), type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0.0, 1.0, 0.0])
-            rotor.add_geom(type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.1 * reach, 0.03 * reach, 0.0],
+            rotor.add_geom(type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.06 * reach, 0.02 * reach, 0.0],
                            quat=_quat(pin.rpy.rpyToMatrix(np.pi / 2, 0.0, 0.0)), rgba=ROTOR_RGBA,
                            contype=0, conaffinity=0, group=2)
             tendon = spec.add_tendon(name=spring_tendon(name), stiffness=[stiffness[k], 0.0, 0.0],
