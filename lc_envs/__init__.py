@@ -4,9 +4,12 @@ Importing the package registers the plants declared in :mod:`lc_envs.plants`:
 
 - ``lc_envs/ElasticArm-v0``: Paper E's 3-link elastic-joint arm (:mod:`lc_envs.elastic_arm`);
 - ``lc_envs/FrictionArm-v0``: Paper F's 6-DoF arm with joint friction (:mod:`lc_envs.friction_arm`);
-- ``lc_envs/ElasticArmResidual-v0``, ``lc_envs/FrictionArmResidual-v0``: the same plants with
-  a residual action on top of their analytic controller and task features in the
-  observation (:mod:`baselines.residual`, reached through a string entry point).
+- ``lc_envs/Arm-v0``: Paper F's task on any fixed-base arm from its URDF (:mod:`lc_envs.robot_arm`);
+- ``lc_envs/ElasticJointArm-v0``: Paper E's task on the same with series-elastic joints
+  (:mod:`lc_envs.elastic_robot_arm`);
+- ``<Plant>Residual-v0`` for each: the same plants with a residual action on top of their
+  analytic controller and task features in the observation (:mod:`baselines.residual`,
+  reached through a string entry point).
 
 A new plant is a :class:`~lc_envs.registration.Plant` passed to
 :func:`~lc_envs.registration.register_plant`.
