@@ -130,23 +130,25 @@ ELASTIC_OMEGA_X, ELASTIC_ZETA_X = 20.0, 0.9
 ELASTIC_OMEGA_ETA = 12.6
 
 
+def _elastic_pd(env) -> dict[str, Any]:
+    """K_x = ω_x² Λ, D_x = 2 ζ ω_x Λ with Λ = 1/diag(J M⁻¹ Jᵀ) (:func:`constraint_inertia`)."""
+    lam = constraint_inertia(env)
+    return {"K_x": (ELASTIC_OMEGA_X**2 * lam).tolist(), "D_x": (2.0 * ELASTIC_ZETA_X * ELASTIC_OMEGA_X * lam).tolist()}
+
+
 def arm_elastic_gains(env) -> dict[str, Any]:
     """elastic-lc on ElasticJointArm-v0: Paper E's torque loop (K_τ = 1600 1/s², D_τ = 64 1/s),
-    K_x = ω_x² Λ, D_x = 2 ζ ω_x Λ with Λ = 1/diag(J M⁻¹ Jᵀ), K_η = B ω_η², D_η = 2 ω_η B, and
-    K_H = 0.3 / H_d (Paper E's 0.3 1/J at H_d = 1 J)."""
-    lam = constraint_inertia(env)
+    the PD on x of :func:`_elastic_pd`, K_η = B ω_η², D_η = 2 ω_η B, and K_H = 0.3 / H_d
+    (Paper E's 0.3 1/J at H_d = 1 J)."""
     b = env.motor_inertia
-    return {"K_x": (ELASTIC_OMEGA_X**2 * lam).tolist(), "D_x": (2.0 * ELASTIC_ZETA_X * ELASTIC_OMEGA_X * lam).tolist(),
-            "K_tau": 1600.0, "D_tau": 64.0, "K_eta": (ELASTIC_OMEGA_ETA**2 * b).tolist(),
+    return {**_elastic_pd(env), "K_tau": 1600.0, "D_tau": 64.0, "K_eta": (ELASTIC_OMEGA_ETA**2 * b).tolist(),
             "D_eta": (2.0 * ELASTIC_OMEGA_ETA * b).tolist(), "K_H": 0.3 / env.task.schedule(0.0), "alpha": 0.0}
 
 
 def arm_cascaded_gains(env) -> dict[str, Any]:
     """cascaded on ElasticJointArm-v0: elastic-lc's K_x, D_x, Paper E's Fig. 9 torque loop and
     ElasticArm's K_H = 5 s/rad²."""
-    lam = constraint_inertia(env)
-    return {"K_x": (ELASTIC_OMEGA_X**2 * lam).tolist(), "D_x": (2.0 * ELASTIC_ZETA_X * ELASTIC_OMEGA_X * lam).tolist(),
-            "K_H": 5.0, "K_tau": 1e4, "D_tau": 160.0, "feedforward": "none"}
+    return {**_elastic_pd(env), "K_H": 5.0, "K_tau": 1e4, "D_tau": 160.0, "feedforward": "none"}
 
 
 ELASTIC_JOINT_ARM_PLANT = Plant(
