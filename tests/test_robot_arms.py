@@ -117,6 +117,18 @@ def test_the_elastic_variant_passes_the_env_checker():
     assert env.observation_space.shape == (4 * n + 1,) and env.action_space.shape == (n,)
 
 
+@pytest.mark.parametrize("env_id", ["lc_envs/ArmResidual-v0", "lc_envs/ElasticJointArmResidual-v0"])
+def test_the_residual_environments_of_a_urdf_robot(env_id):
+    env = make(env_id, robot=THREE_LINK)
+    check_env(env.unwrapped, skip_render_check=True)
+    assert env.action_space.shape == (3,)
+    # a = 0 is the base controller: the cycle's energy is kept
+    obs, _ = env.reset(seed=0)
+    for _ in range(200):
+        obs, _, _, _, info = env.step(np.zeros(3, dtype=np.float32))
+    assert abs(info["H_tilde"]) < 0.05 * info["H_d"]
+
+
 def test_defaults_follow_the_robot():
     env = make(ARM, robot=THREE_LINK).unwrapped
     assert env.link_joints == ("j1", "j2", "j3")  # the prismatic finger is locked
