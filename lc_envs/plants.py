@@ -84,10 +84,10 @@ FRICTION_ARM_PLANT = Plant(
     residual_scale={"motor": 2.0, "link": 2.0},
 )
 
-#: rates [1/s] of Arm-v0's default sliding gains: x converges at D_s, the sliding variable at
-#: up to K_s / Λx (module docstring)
+#: rates [1/s] of Arm-v0's default sliding gains: the sliding variable converges at up to
+#: K_s / Λx (K_s = ARM_SLIDING_RATE Λ), x at D_s (docs/robots.md)
 ARM_SLIDING_RATE = 400.0
-ARM_D_S = 40.0
+ARM_D_S = 80.0
 
 
 def constraint_inertia(env) -> np.ndarray:
@@ -101,8 +101,8 @@ def constraint_inertia(env) -> np.ndarray:
 
 def arm_friction_gains(env) -> dict[str, Any]:
     """friction-lc on Arm-v0: Paper F's K_H, κ, Q_s and P (rates that do not depend on the
-    robot's size at the default amplitude and period), and K_s = 40 1/s × 1/diag(J M⁻¹ Jᵀ),
-    D_s = 20 1/s."""
+    robot's size at the default amplitude and period), K_s = ARM_SLIDING_RATE ×
+    :func:`constraint_inertia` and D_s = ARM_D_S."""
     n = len(env.task.q_bar)
     return {"K_H": 5.0, "kappa": 30.0, "Q_s": 0.07, "D_s": ARM_D_S,
             "K_s": (ARM_SLIDING_RATE * constraint_inertia(env)).tolist(), "P": [10.0] * n + [1.0] * n}

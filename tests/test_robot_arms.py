@@ -245,6 +245,13 @@ def test_bad_descriptions_and_specs_name_the_fault(tmp_path, old, new, kwargs, m
         make(ARM, **kwargs)
 
 
+def test_a_revolute_joint_without_a_range_has_no_limits(tmp_path):
+    robot = urdf_variant(tmp_path, '<limit lower="-2.5" upper="2.5" effort="60"', '<limit effort="60"')
+    env = make(ARM, robot=robot).unwrapped
+    assert env.arm.lower[0] == -np.inf and env.arm.upper[0] == np.inf
+    assert not env.model.jnt_limited[0] and env.model.jnt_limited[1]
+
+
 def test_a_catalogue_robot_without_the_collection_says_how_to_get_it(monkeypatch):
     from lc_envs.robots import catalogue
 

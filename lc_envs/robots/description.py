@@ -71,7 +71,7 @@ class ArmDescription:
         model: the reduced Pinocchio model: one revolute joint per moving joint.
         joint_names: the moving joints, base to tip.
         link_names: the link each moving joint moves.
-        lower, upper: their position limits [rad] (±inf without).
+        lower, upper: their position limits [rad] (±inf without, or with an empty range).
         effort: their URDF torque limits [N m] (inf where the URDF gives none).
         damping, friction: their URDF ``<dynamics>`` values [N m s/rad], [N m].
         visuals: the links' visual elements.
@@ -121,8 +121,12 @@ class ArmDescription:
         self.link_names = tuple(self._link_of(j) for j in range(1, self.model.njoints))
         self._check_inertias()
         n = self.model.nq
-        self.lower = np.where(self.model.lowerPositionLimit > -1e10, self.model.lowerPositionLimit, -np.inf)[:n]
-        self.upper = np.where(self.model.upperPositionLimit < 1e10, self.model.upperPositionLimit, np.inf)[:n]
+        lower, upper = self.model.lowerPositionLimit[:n], self.model.upperPositionLimit[:n]
+        # a revolute joint whose <limit> leaves out lower and upper gets [0, 0] from the URDF
+        # parser: an empty range means no limits, not a joint that cannot move
+        open_range = (lower >= upper) | (lower < -1e10) | (upper > 1e10)
+        self.lower = np.where(open_range, -np.inf, lower)
+        self.upper = np.where(open_range, np.inf, upper)
         self.effort = np.where(self.model.effortLimit > 0.0, self.model.effortLimit, np.inf)[:n].copy()
         self.damping = np.array(self.model.damping)[:n].copy()
         self.friction = np.array(self.model.friction)[:n].copy()
