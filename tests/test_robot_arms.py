@@ -110,6 +110,21 @@ def test_the_panda_cycle_and_its_episode_api():
     assert energy <= 0.01 and constraint <= 1e-3
 
 
+@needs_collection
+def test_every_case_of_the_robots_scenario_builds_with_its_default_gains():
+    from eval.scenarios import get_scenario
+
+    scenario = get_scenario("robots")
+    assert {c.env_kwargs["robot"] for c in scenario.cases} == set(CATALOGUE)
+    for case in scenario.cases:
+        env = make(case.env_id, **case.env_kwargs)
+        controller = make_controller(case.controller, env)
+        obs, _ = env.reset(seed=0)
+        controller.reset(obs)
+        action = controller.act(obs)  # the plant clips it to the torque limits
+        assert action.shape == env.action_space.shape and np.all(np.isfinite(action))
+
+
 def test_the_elastic_variant_passes_the_env_checker():
     env = make(ELASTIC_JOINT_ARM, robot=THREE_LINK)
     check_env(env.unwrapped, skip_render_check=True)
