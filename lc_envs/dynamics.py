@@ -36,14 +36,23 @@ class RigidBodyModel:
             the plant's joints (copied, not changed).
         mj_model: the compiled MuJoCo plant (possibly with overridden parameters); its
             gravity and its link masses, centres of mass and inertias are copied into the
-            Pinocchio model, by joint name.
+            Pinocchio model, by joint name. None keeps the Pinocchio model's own (a plant
+            still to be generated from it).
     """
 
-    def __init__(self, model: pin.Model, mj_model: mujoco.MjModel):
+    def __init__(self, model: pin.Model, mj_model: mujoco.MjModel | None):
         self.model = model.copy()
-        self.model.gravity.linear = np.array(mj_model.opt.gravity, dtype=float)
         self.joint_names = list(self.model.names[1:])
         self.nq = self.model.nq
+        if mj_model is not None:
+            self._copy_inertias(mj_model)
+        self.data = self.model.createData()
+        # Pinocchio 3 fills only the upper triangle of M and M⁻¹, Pinocchio 4 both: check once
+        probe = pin.crba(self.model, self.data, np.linspace(0.1, 0.7, self.model.nq)).copy()
+        self._upper_only = not np.allclose(probe, probe.T)
+
+    def _copy_inertias(self, mj_model: mujoco.MjModel) -> None:
+        self.model.gravity.linear = np.array(mj_model.opt.gravity, dtype=float)
         for jid, name in enumerate(self.joint_names, start=1):
             mj_joint = mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_JOINT, name)
             body = mj_model.jnt_bodyid[mj_joint]
@@ -54,10 +63,6 @@ class RigidBodyModel:
             self.model.inertias[jid] = pin.Inertia(
                 float(mj_model.body_mass[body]), np.array(mj_model.body_ipos[body]), inertia_com
             )
-        self.data = self.model.createData()
-        # Pinocchio 3 fills only the upper triangle of M and M⁻¹, Pinocchio 4 both: check once
-        probe = pin.crba(self.model, self.data, np.linspace(0.1, 0.7, self.model.nq)).copy()
-        self._upper_only = not np.allclose(probe, probe.T)
 
     @classmethod
     def from_mjcf(cls, mjcf_path: str, mj_model: mujoco.MjModel) -> RigidBodyModel:

@@ -10,9 +10,9 @@ energy is Paper E's with the physical potential U(η_d, q) = U_g(q) + ½ (η_d �
 
 Defaults that follow from the robot:
 
-- K_i = M_ii(q*) (2π / T)² + Σ_j |∂g_i/∂q_j(q*)| with T = :data:`~lc_envs.robot_arm.DEFAULT_PERIOD`:
-  each link on its spring oscillates with period about T, and the springs outweigh
-  gravity's negative stiffness (assumption (5));
+- K_i = M_ii(q*) ω² + Σ_j |∂g_i/∂q_j(q*)| with ω of :func:`~lc_envs.robot_arm.default_frequency`
+  (2π / 0.5 s where the motors can drive it): each link on its spring oscillates at about
+  ω, and the springs outweigh gravity's negative stiffness (assumption (5));
 - B_i = :data:`MOTOR_INERTIA_RATIO` M_ii(q*) (Paper E's motors are 0.2 to 0.6 times their
   links' inertia);
 - H_d = ½ (Z ∇²U Zᵀ)(0.1 rad)², the energy weight 1/H_d².
@@ -24,13 +24,13 @@ import dataclasses
 
 import mujoco
 import numpy as np
-import pinocchio as pin
 
 from lc_envs.constraint_spec import build_constraint
+from lc_envs.dynamics import RigidBodyModel
 from lc_envs.elastic_arm import ElasticArmEnv
 from lc_envs.nullspace import nullspace_base
 from lc_envs.potentials import ElasticPotential
-from lc_envs.robot_arm import DEFAULT_PERIOD, RobotConfig, RobotPlant, stiffness_along
+from lc_envs.robot_arm import TORQUE_SHARE, RobotConfig, RobotPlant, default_frequency, stiffness_along
 from lc_envs.robots import compile_arm
 from lc_envs.tasks import LimitCycleTask
 from lc_envs.validation import as_vector
@@ -105,13 +105,16 @@ class ElasticRobotArmEnv(RobotPlant, ElasticArmEnv):
 
     def _compile_model(self) -> mujoco.MjModel:
         cfg = self.config
-        model, q = self.arm.model, cfg.q_d
-        data = model.createData()
-        inertia = np.diag(pin.crba(model, data, q)).copy()
-        gravity_stiffness = np.abs(pin.computeGeneralizedGravityDerivatives(model, data, q)).sum(axis=1)
+        q = cfg.q_d
+        nominal = RigidBodyModel(self.arm.model, None)  # the plant is still to be generated from it
+        inertia = np.diag(nominal.mass_matrix(q)).copy()
+        gravity_stiffness = np.abs(nominal.gravity_jacobian(q)).sum(axis=1)
         n = len(q)
+        if cfg.stiffness is None:
+            constraint = build_constraint(cfg.constraint, nominal, q)
+            omega = default_frequency(nominal, constraint, q, np.asarray(cfg.torque_limit), TORQUE_SHARE["elastic"])
         stiffness = (as_vector(cfg.stiffness, n, "stiffness") if cfg.stiffness is not None
-                     else inertia * (2.0 * np.pi / DEFAULT_PERIOD) ** 2 + gravity_stiffness)
+                     else inertia * omega**2 + gravity_stiffness)
         motor_inertia = (as_vector(cfg.motor_inertia, n, "motor_inertia") if cfg.motor_inertia is not None
                          else MOTOR_INERTIA_RATIO * inertia)
         return compile_arm(self.arm, q, timestep=self._physics_dt or 5e-4, elastic=(stiffness, motor_inertia))

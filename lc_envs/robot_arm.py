@@ -12,8 +12,9 @@ Defaults that follow from the robot, stated once:
 - q_d: the catalogue's ready pose, or the middle of each joint's limits (0 without limits);
 - the constraint: Paper F (27) about q_d with the first joint free and the second coupled
   to it with factor 1 (:func:`~lc_envs.constraint_spec.default_spec`);
-- k_n = Λn(q̄) (2π / T)² with T = :data:`DEFAULT_PERIOD`: the small oscillation along the
-  submanifold has period T whatever the robot's size (Λn = Z M Zᵀ, the nullspace inertia);
+- k_n = Λn(q̄) ω² with ω = 2π / :data:`DEFAULT_PERIOD`: the small oscillation along the
+  submanifold has that period whatever the robot's size (Λn = Z M Zᵀ, the nullspace
+  inertia), or a longer one where the motors could not drive it (:func:`default_frequency`);
 - H_d = ½ k_n (:data:`DEFAULT_AMPLITUDE`)²: an amplitude of 0.1 rad along the submanifold,
   FrictionArm's at its defaults;
 - energy_weight = 1/H_d², FrictionArm's 25 J⁻² at 0.2 J.
@@ -25,6 +26,7 @@ The environment is documented in the form of Gymnasium's MuJoCo v5 environments 
 from __future__ import annotations
 
 import dataclasses
+import warnings
 
 import mujoco
 import numpy as np
@@ -43,12 +45,23 @@ from lc_envs.tasks import LimitCycleTask
 from lc_envs.validation import as_scalar, as_vector
 
 __all__ = ["DEFAULT_AMPLITUDE", "DEFAULT_PERIOD", "RobotArmConfig", "RobotArmEnv", "RobotConfig", "RobotPlant",
-           "check_gravity_torque", "stiffness_along"]
+           "DAMPING_STEP_LIMIT", "LIMIT_MARGIN", "TORQUE_SHARE", "check_gravity_torque", "default_frequency",
+           "stiffness_along"]
 
 #: period [s] of the small oscillation along the submanifold that the default k_n gives
 DEFAULT_PERIOD = 0.5
 #: amplitude [rad] along the submanifold of the default H_d
 DEFAULT_AMPLITUDE = 0.1
+#: the share of each motor's torque left after gravity at q̄ that the default oscillation may
+#: take: on Arm-v0 (a smaller share slows the cycle, and the friction then stops TALOS' arm on
+#: one start in five at ½), and on ElasticJointArm-v0, whose torque loop needs more headroom
+#: (at ¾ Baxter's arm misses 1e-3 rad of constraint error): docs/robots.md
+TORQUE_SHARE = {"rigid": 0.75, "elastic": 0.5}
+#: distance [rad] from a joint limit below which q̄ warns
+LIMIT_MARGIN = 0.2
+#: (fastest damping rate) x (physics step) above which a plant warns: RK4's stability bound on
+#: the real axis is 2.79
+DAMPING_STEP_LIMIT = 2.0
 
 
 @dataclasses.dataclass
@@ -196,6 +209,11 @@ class RobotPlant:
             if not self.arm.lower[i] <= q_bar[i] <= self.arm.upper[i]:
                 raise ValueError(f"constraint: its point nearest q_d puts joint {name!r} at {q_bar[i]:g} rad, outside "
                                  f"its limits [{self.arm.lower[i]:g}, {self.arm.upper[i]:g}]")
+            margin = min(q_bar[i] - self.arm.lower[i], self.arm.upper[i] - q_bar[i])
+            if margin < LIMIT_MARGIN:
+                warnings.warn(f"q_d: joint {name!r} sits {margin:.3g} rad from its limit; the oscillation "
+                              f"({DEFAULT_AMPLITUDE} rad along the submanifold by default) and the random starts "
+                              "will reach the hard stop", stacklevel=5)
         check_gravity_torque(model, q_bar, self.torque_limit)
         return q_bar
 
@@ -204,6 +222,20 @@ def stiffness_along(model: RigidBodyModel, constraint: Constraint, q: np.ndarray
     """(Z ∇²U Zᵀ [N m/rad], Λn = Z M Zᵀ [kg m^2]) at q, with the unit nullspace base Z."""
     z, _ = nullspace_base(constraint.value_jacobian(model, q)[1])
     return float(z.dot(hessian).dot(z)), float(z.dot(model.mass_matrix(q)).dot(z))
+
+
+def default_frequency(model: RigidBodyModel, constraint: Constraint, q: np.ndarray, torque_limit: np.ndarray,
+                      share: float) -> float:
+    """ω [rad/s] of the default oscillation about q: 2π / DEFAULT_PERIOD, or lower where the
+    motors cannot drive it. An oscillation of amplitude A = DEFAULT_AMPLITUDE along the unit
+    nullspace base Z at ω needs a restoring torque Λn ω² A |Z_i| on joint i; it may take
+    ``share`` (:data:`TORQUE_SHARE`) of what gravity leaves, ω² ≤ share (τ_max,i − |g_i(q)|) / (Λn A |Z_i|)."""
+    z, _ = nullspace_base(constraint.value_jacobian(model, q)[1])
+    nullspace_inertia = float(z.dot(model.mass_matrix(q)).dot(z))
+    spare = np.asarray(torque_limit) - np.abs(model.gravity(q))
+    moving = np.abs(z) > 1e-9
+    limit = share * spare[moving] / (nullspace_inertia * DEFAULT_AMPLITUDE * np.abs(z[moving]))
+    return float(min(2.0 * np.pi / DEFAULT_PERIOD, np.sqrt(limit.min())))
 
 
 class RobotArmEnv(RobotPlant, FrictionArmEnv):
@@ -259,6 +291,23 @@ class RobotArmEnv(RobotPlant, FrictionArmEnv):
         q_bar = self._task_point(constraint, QuadraticPotential(1.0, cfg.q_d))
         if cfg.k_n is None:
             _, nullspace_inertia = stiffness_along(model, constraint, q_bar, np.eye(len(q_bar)))
-            cfg.k_n = nullspace_inertia * (2.0 * np.pi / DEFAULT_PERIOD) ** 2
+            omega = default_frequency(model, constraint, q_bar, self.torque_limit, TORQUE_SHARE["rigid"])
+            cfg.k_n = nullspace_inertia * omega**2
         cfg.derive_energy(cfg.k_n)
+        self._check_damping(q_bar)
         return LimitCycleTask(model, constraint, QuadraticPotential(cfg.k_n, cfg.q_d), q_bar, cfg.schedule)
+
+    def _check_damping(self, q: np.ndarray) -> None:
+        """Warn where the plant's viscous friction on a light link is faster than MuJoCo's
+        explicit RK4 integrates at the physics step: the simulation may diverge (the episode
+        then ends with ``truncated=True``; the joint's Coulomb friction can keep it tame)."""
+        dt = self.model.opt.timestep
+        inertia = np.diag(self.dynamics.mass_matrix(q))
+        rates = self.viscous_friction / inertia
+        i = int(np.argmax(rates))
+        if rates[i] * dt > DAMPING_STEP_LIMIT:
+            warnings.warn(
+                f"viscous_friction: joint {self.link_joints[i]!r} damps its link at {rates[i]:.3g} 1/s "
+                f"(f_v = {self.viscous_friction[i]:g} N m s/rad on {inertia[i]:.3g} kg m^2), faster than RK4 integrates "
+                f"at physics_dt = {dt:g} s: the simulation may diverge; a smaller physics_dt (a divisor of control_dt) "
+                "or viscous_friction helps", stacklevel=5)

@@ -267,6 +267,27 @@ def test_a_revolute_joint_without_a_range_has_no_limits(tmp_path):
     assert not env.model.jnt_limited[0] and env.model.jnt_limited[1]
 
 
+def test_a_pose_near_a_limit_and_a_stiff_damping_warn():
+    with pytest.warns(UserWarning, match="joint 'j2' sits 0.1 rad from its limit"):
+        make(ARM, robot=THREE_LINK, q_d=[0.0, 2.4, 0.0])
+    with pytest.warns(UserWarning, match="viscous_friction: joint 'j3' damps its link"):
+        make(ARM, robot=THREE_LINK, viscous_friction=[0.05, 0.05, 50.0])
+
+
+def test_the_default_oscillation_fits_the_motors():
+    free = make(ARM, robot=THREE_LINK).unwrapped
+    weak = make(ARM, robot=THREE_LINK, torque_limit=[60.0, 5.0, 20.0]).unwrapped
+    z = free.task.nullspace.evaluate(free.task.q_bar, np.zeros(3)).Z
+    lam_n = float(z.dot(free.dynamics.mass_matrix(free.task.q_bar)).dot(z))
+    assert free.config.k_n == pytest.approx(lam_n * (4.0 * np.pi) ** 2)  # a period of 0.5 s
+    # joint 2 follows joint 1 (the default spec): its weak motor sets a slower oscillation whose
+    # restoring torque takes three quarters of what gravity leaves it
+    spare = weak.torque_limit - np.abs(weak.dynamics.gravity(weak.task.q_bar))
+    needed = weak.config.k_n * 0.1 * np.abs(z)
+    assert weak.config.k_n < free.config.k_n
+    assert np.max(needed / spare) == pytest.approx(0.75)
+
+
 def test_a_catalogue_robot_without_the_collection_says_how_to_get_it(monkeypatch):
     from lc_envs.robots import catalogue
 
