@@ -28,7 +28,7 @@ import numpy as np
 from lc_envs.constraint_spec import build_constraint
 from lc_envs.dynamics import RigidBodyModel
 from lc_envs.elastic_arm import ElasticArmEnv
-from lc_envs.nullspace import nullspace_base
+from lc_envs.friction_arm import paper_start
 from lc_envs.potentials import ElasticPotential
 from lc_envs.robot_arm import TORQUE_SHARE, RobotConfig, RobotPlant, default_frequency, stiffness_along
 from lc_envs.robots import compile_arm
@@ -39,8 +39,6 @@ __all__ = ["MOTOR_INERTIA_RATIO", "ElasticRobotArmConfig", "ElasticRobotArmEnv"]
 
 #: default motor inertia B_i as a fraction of the link's M_ii(q*)
 MOTOR_INERTIA_RATIO = 0.3
-PAPER_START_ALONG = 0.1  # rad along the submanifold
-PAPER_START_OFF = 0.05  # in every constraint coordinate
 
 
 @dataclasses.dataclass
@@ -85,8 +83,8 @@ class ElasticRobotArmEnv(RobotPlant, ElasticArmEnv):
     As ElasticArm's (:mod:`lc_envs.reward`), with the energy weight 1/H_d² by default.
 
     ## Starting State
-    ``"paper"``: 0.1 rad along the submanifold from q* and 0.05 off it, at rest and held by
-    the springs; ``"equilibrium"`` and ``"random"`` as ElasticArm's.
+    ``"paper"``: Paper F's start (:func:`~lc_envs.friction_arm.paper_start`: 0.1 rad along the
+    submanifold from q* and 0.05 off it), at rest and held by the springs; ``"equilibrium"`` and ``"random"`` as ElasticArm's.
 
     ## Episode End
     Termination: never. Truncation: after ``episode_seconds`` (default 20 s), or when the
@@ -127,13 +125,8 @@ class ElasticRobotArmEnv(RobotPlant, ElasticArmEnv):
         probe = ElasticPotential(model, self.stiffness, self.held_motor_position(cfg.q_d))
         q_star = self._task_point(constraint, probe)
         potential = self._spring_potential(q_star, self.held_motor_position(q_star))
-        along, _ = stiffness_along(model, constraint, q_star, potential.hessian(q_star))
-        cfg.derive_energy(along)
+        cfg.derive_energy(stiffness_along(model, constraint, q_star, potential.hessian(q_star)))
         return LimitCycleTask(model, constraint, potential, q_star, cfg.schedule)
 
     def _paper_start(self) -> np.ndarray:
-        constraint, q_star = self.task.constraint, self.task.q_bar
-        _, jac = constraint.value_jacobian(self.dynamics, q_star)
-        z, _ = nullspace_base(jac)
-        off = np.linalg.lstsq(jac, np.full(constraint.dim, PAPER_START_OFF), rcond=None)[0]
-        return q_star + PAPER_START_ALONG * z + off
+        return paper_start(self.task.constraint, self.dynamics, self.task.q_bar)

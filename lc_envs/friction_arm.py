@@ -20,13 +20,14 @@ import numpy as np
 
 from lc_envs.base_env import LimitCycleEnv
 from lc_envs.config import MjcfConfig
-from lc_envs.constraints import JointCoupling, project_to_submanifold
+from lc_envs.constraints import Constraint, JointCoupling, project_to_submanifold
+from lc_envs.dynamics import RigidBodyModel
 from lc_envs.nullspace import nullspace_base
 from lc_envs.potentials import QuadraticPotential
 from lc_envs.tasks import LimitCycleTask
 from lc_envs.validation import as_integer, as_scalar, as_vector
 
-__all__ = ["FrictionArmConfig", "FrictionArmEnv"]
+__all__ = ["FrictionArmConfig", "FrictionArmEnv", "paper_start"]
 
 DEFAULT_Q_D = (0.0, -0.15, 0.0, -1.3, 0.0, 0.0)
 ELBOW = 3  # index of q4, the joint coupled to q1 on the shipped arm
@@ -190,16 +191,14 @@ class FrictionArmEnv(LimitCycleEnv):
     def _initial_state(self, name: str) -> tuple[np.ndarray, np.ndarray]:
         qpos, qvel = np.zeros(self.model.nq), np.zeros(self.model.nv)
         constraint, q_bar = self.task.constraint, self.task.q_bar
-        _, jac = constraint.value_jacobian(self.dynamics, q_bar)
-        z, _ = nullspace_base(jac)
         if name == "paper":
-            off = np.linalg.lstsq(jac, np.full(constraint.dim, PAPER_START_OFF), rcond=None)[0]
-            q = q_bar + PAPER_START_ALONG * z + off
+            q = paper_start(constraint, self.dynamics, q_bar)
         elif name == "equilibrium":
             q = q_bar.copy()
         else:
             rng, sigma = self.np_random, self.config.reset_noise_scale
             along = rng.choice([-1.0, 1.0]) * rng.uniform(*RANDOM_START_ALONG)
+            z, _ = nullspace_base(constraint.value_jacobian(self.dynamics, q_bar)[1])
             q = q_bar + along * z
             if not constraint.constant_jacobian:
                 q = project_to_submanifold(constraint, self.dynamics, q)
@@ -208,3 +207,13 @@ class FrictionArmEnv(LimitCycleEnv):
             qvel[self.link_dofs] = sigma * rng.standard_normal(n)
         qpos[self.link_qpos] = q
         return qpos, qvel
+
+
+def paper_start(constraint: Constraint, model: RigidBodyModel, q_bar: np.ndarray) -> np.ndarray:
+    """Paper F's start [rad]: PAPER_START_ALONG along the submanifold from q̄ (unit nullspace
+    base) and PAPER_START_OFF in every constraint coordinate (the smallest joint offset that
+    does it; exact for joint constraints, to first order for frame terms)."""
+    _, jac = constraint.value_jacobian(model, q_bar)
+    z, _ = nullspace_base(jac)
+    off = np.linalg.lstsq(jac, np.full(constraint.dim, PAPER_START_OFF), rcond=None)[0]
+    return q_bar + PAPER_START_ALONG * z + off

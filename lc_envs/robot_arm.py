@@ -46,7 +46,7 @@ from lc_envs.validation import as_scalar, as_vector
 
 __all__ = ["DEFAULT_AMPLITUDE", "DEFAULT_PERIOD", "RobotArmConfig", "RobotArmEnv", "RobotConfig", "RobotPlant",
            "DAMPING_STEP_LIMIT", "LIMIT_MARGIN", "TORQUE_SHARE", "check_gravity_torque", "default_frequency",
-           "stiffness_along"]
+           "nullspace_inertia", "stiffness_along"]
 
 #: period [s] of the small oscillation along the submanifold that the default k_n gives
 DEFAULT_PERIOD = 0.5
@@ -189,7 +189,6 @@ class RobotPlant:
         #: the robot: its reduced Pinocchio model, joints, limits and visuals
         self.arm = ArmDescription(cfg.robot, cfg.joints, cfg.locked)
         cfg.resolve(self.arm)
-        self.xml_path = None
         return self.arm.urdf_path
 
     def _camera_names(self) -> tuple[str, ...]:
@@ -218,10 +217,20 @@ class RobotPlant:
         return q_bar
 
 
-def stiffness_along(model: RigidBodyModel, constraint: Constraint, q: np.ndarray, hessian: np.ndarray) -> tuple[float, float]:
-    """(Z ∇²U Zᵀ [N m/rad], Λn = Z M Zᵀ [kg m^2]) at q, with the unit nullspace base Z."""
-    z, _ = nullspace_base(constraint.value_jacobian(model, q)[1])
-    return float(z.dot(hessian).dot(z)), float(z.dot(model.mass_matrix(q)).dot(z))
+def _unit_base(model: RigidBodyModel, constraint: Constraint, q: np.ndarray) -> np.ndarray:
+    return nullspace_base(constraint.value_jacobian(model, q)[1])[0]
+
+
+def nullspace_inertia(model: RigidBodyModel, constraint: Constraint, q: np.ndarray) -> float:
+    """Λn = Z M Zᵀ [kg m^2] at q, with the unit nullspace base Z."""
+    z = _unit_base(model, constraint, q)
+    return float(z.dot(model.mass_matrix(q)).dot(z))
+
+
+def stiffness_along(model: RigidBodyModel, constraint: Constraint, q: np.ndarray, hessian: np.ndarray) -> float:
+    """Z ∇²U Zᵀ [N m/rad] at q, the potential's stiffness along the unit nullspace base Z."""
+    z = _unit_base(model, constraint, q)
+    return float(z.dot(hessian).dot(z))
 
 
 def default_frequency(model: RigidBodyModel, constraint: Constraint, q: np.ndarray, torque_limit: np.ndarray,
@@ -230,11 +239,10 @@ def default_frequency(model: RigidBodyModel, constraint: Constraint, q: np.ndarr
     motors cannot drive it. An oscillation of amplitude A = DEFAULT_AMPLITUDE along the unit
     nullspace base Z at ω needs a restoring torque Λn ω² A |Z_i| on joint i; it may take
     ``share`` (:data:`TORQUE_SHARE`) of what gravity leaves, ω² ≤ share (τ_max,i − |g_i(q)|) / (Λn A |Z_i|)."""
-    z, _ = nullspace_base(constraint.value_jacobian(model, q)[1])
-    nullspace_inertia = float(z.dot(model.mass_matrix(q)).dot(z))
+    z = _unit_base(model, constraint, q)
     spare = np.asarray(torque_limit) - np.abs(model.gravity(q))
     moving = np.abs(z) > 1e-9
-    limit = share * spare[moving] / (nullspace_inertia * DEFAULT_AMPLITUDE * np.abs(z[moving]))
+    limit = share * spare[moving] / (nullspace_inertia(model, constraint, q) * DEFAULT_AMPLITUDE * np.abs(z[moving]))
     return float(min(2.0 * np.pi / DEFAULT_PERIOD, np.sqrt(limit.min())))
 
 
@@ -290,9 +298,8 @@ class RobotArmEnv(RobotPlant, FrictionArmEnv):
         constraint = build_constraint(cfg.constraint, model, cfg.q_d)
         q_bar = self._task_point(constraint, QuadraticPotential(1.0, cfg.q_d))
         if cfg.k_n is None:
-            _, nullspace_inertia = stiffness_along(model, constraint, q_bar, np.eye(len(q_bar)))
             omega = default_frequency(model, constraint, q_bar, self.torque_limit, TORQUE_SHARE["rigid"])
-            cfg.k_n = nullspace_inertia * omega**2
+            cfg.k_n = nullspace_inertia(model, constraint, q_bar) * omega**2
         cfg.derive_energy(cfg.k_n)
         self._check_damping(q_bar)
         return LimitCycleTask(model, constraint, QuadraticPotential(cfg.k_n, cfg.q_d), q_bar, cfg.schedule)

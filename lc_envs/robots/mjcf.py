@@ -78,7 +78,7 @@ def arm_spec(arm: ArmDescription, q_view: np.ndarray, timestep: float = 1e-3,
     pin.forwardKinematics(model, data, q_view)
     origins = np.array([data.oMi[j].translation for j in range(model.njoints)])
     reach = max(0.2, float(np.linalg.norm(np.diff(origins, axis=0), axis=1).sum()))
-    radius = 0.04 * reach / 1.0 if reach < 1.0 else 0.04
+    radius = 0.04 * min(reach, 1.0)  # [m]: thinner links on a small arm
 
     bodies = [spec.worldbody]
     for j in range(1, model.njoints):
