@@ -261,9 +261,12 @@ class CascadedGains(Gains):
                                  doc="sampled realization of the torque loop (baselines.torque_loop)")
 
 
-def default_gains(gains_class: type[Gains], plant: Plant, env=None) -> Gains:
-    """The default gains of ``gains_class``'s controller on a plant, from its declaration
-    (a declared function of the environment is called with ``env``, the unwrapped plant).
+def default_gains(gains_class: type[Gains], plant: Plant, env=None, model_mass_scale: Any = 1.0) -> Gains:
+    """The default gains of ``gains_class``'s controller on a plant, from its declaration.
+
+    A declared function of the robot is called with ``env`` (the unwrapped plant) and the
+    controller's own model: the nominal one with ``model_mass_scale`` applied, so that gains
+    designed from inertias use the inertias the controller believes in, not the plant's.
 
     Raises:
         ValueError: if the plant declares no gains for that controller.
@@ -276,5 +279,6 @@ def default_gains(gains_class: type[Gains], plant: Plant, env=None) -> Gains:
         if env is None:
             raise ValueError(f"the default gains of {gains_class.controller!r} on {plant.id} follow from the robot: "
                              "pass the environment")
-        gains = gains(env)
+        scale = as_vector(model_mass_scale, env.dynamics.nq, "model_mass_scale", low=0.0, low_inclusive=False)
+        gains = gains(env, env.dynamics if np.all(scale == 1.0) else env.dynamics.perturbed(scale))
     return gains_class(**gains)

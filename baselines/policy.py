@@ -76,7 +76,7 @@ class AnalyticController(ABC):
             raise TypeError(f"{self.name} needs an lc_envs plant environment (gym.make('lc_envs/...')), got {env!r}")
         declaration = plant_of(plant)
         if gains is None:
-            gains = default_gains(self.gains_class, declaration, plant)
+            gains = default_gains(self.gains_class, declaration, plant, overrides.get("model_mass_scale", 1.0))
         if not isinstance(gains, self.gains_class):
             raise TypeError(f"{self.name} takes {self.gains_class.__name__}, got {type(gains).__name__}")
         self.gains = gains.replace(**overrides).shaped(plant.dynamics.nq)

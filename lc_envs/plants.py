@@ -90,27 +90,26 @@ ARM_SLIDING_RATE = 400.0
 ARM_D_S = 80.0
 
 
-def constraint_inertia(env) -> np.ndarray:
-    """1 / diag(J M⁻¹ Jᵀ) at the task's q̄ [units of Λx]: each constraint coordinate's inertia
-    with the others free (between the extreme eigenvalues of Λx)."""
-    task = env.task
-    q = task.q_bar
-    _, jac = task.constraint.value_jacobian(env.dynamics, q)
-    return 1.0 / np.einsum("ij,ij->i", jac.dot(env.dynamics.mass_matrix_inverse(q)), jac)
+def constraint_inertia(env, model) -> np.ndarray:
+    """1 / diag(J M⁻¹ Jᵀ) at the task's q̄ on ``model`` (the controller's) [units of Λx]: each
+    constraint coordinate's inertia with the others free (between the extreme eigenvalues of Λx)."""
+    q = env.task.q_bar
+    _, jac = env.task.constraint.value_jacobian(model, q)
+    return 1.0 / np.einsum("ij,ij->i", jac.dot(model.mass_matrix_inverse(q)), jac)
 
 
-def arm_friction_gains(env) -> dict[str, Any]:
+def arm_friction_gains(env, model) -> dict[str, Any]:
     """friction-lc on Arm-v0: Paper F's K_H, κ, Q_s and P (rates that do not depend on the
     robot's size at the default amplitude and period), K_s = ARM_SLIDING_RATE ×
     :func:`constraint_inertia` and D_s = ARM_D_S."""
     n = len(env.task.q_bar)
     return {"K_H": 5.0, "kappa": 30.0, "Q_s": 0.07, "D_s": ARM_D_S,
-            "K_s": (ARM_SLIDING_RATE * constraint_inertia(env)).tolist(), "P": [10.0] * n + [1.0] * n}
+            "K_s": (ARM_SLIDING_RATE * constraint_inertia(env, model)).tolist(), "P": [10.0] * n + [1.0] * n}
 
 
-def arm_rigid_gains(env) -> dict[str, Any]:
+def arm_rigid_gains(env, model) -> dict[str, Any]:
     """rigid-lc on Arm-v0: friction-lc's proportional action, K_x = K_s D_s, D_x = K_s."""
-    k_s = ARM_SLIDING_RATE * constraint_inertia(env)
+    k_s = ARM_SLIDING_RATE * constraint_inertia(env, model)
     return {"K_H": 5.0, "K_x": (k_s * ARM_D_S).tolist(), "D_x": k_s.tolist()}
 
 
@@ -130,25 +129,25 @@ ELASTIC_OMEGA_X, ELASTIC_ZETA_X = 20.0, 0.9
 ELASTIC_OMEGA_ETA = 12.6
 
 
-def _elastic_pd(env) -> dict[str, Any]:
+def _elastic_pd(env, model) -> dict[str, Any]:
     """K_x = ω_x² Λ, D_x = 2 ζ ω_x Λ with Λ = 1/diag(J M⁻¹ Jᵀ) (:func:`constraint_inertia`)."""
-    lam = constraint_inertia(env)
+    lam = constraint_inertia(env, model)
     return {"K_x": (ELASTIC_OMEGA_X**2 * lam).tolist(), "D_x": (2.0 * ELASTIC_ZETA_X * ELASTIC_OMEGA_X * lam).tolist()}
 
 
-def arm_elastic_gains(env) -> dict[str, Any]:
+def arm_elastic_gains(env, model) -> dict[str, Any]:
     """elastic-lc on ElasticJointArm-v0: Paper E's torque loop (K_τ = 1600 1/s², D_τ = 64 1/s),
     the PD on x of :func:`_elastic_pd`, K_η = B ω_η², D_η = 2 ω_η B, and K_H = 0.3 / H_d
     (Paper E's 0.3 1/J at H_d = 1 J)."""
     b = env.motor_inertia
-    return {**_elastic_pd(env), "K_tau": 1600.0, "D_tau": 64.0, "K_eta": (ELASTIC_OMEGA_ETA**2 * b).tolist(),
+    return {**_elastic_pd(env, model), "K_tau": 1600.0, "D_tau": 64.0, "K_eta": (ELASTIC_OMEGA_ETA**2 * b).tolist(),
             "D_eta": (2.0 * ELASTIC_OMEGA_ETA * b).tolist(), "K_H": 0.3 / env.task.schedule(0.0), "alpha": 0.0}
 
 
-def arm_cascaded_gains(env) -> dict[str, Any]:
+def arm_cascaded_gains(env, model) -> dict[str, Any]:
     """cascaded on ElasticJointArm-v0: elastic-lc's K_x, D_x, Paper E's Fig. 9 torque loop and
     ElasticArm's K_H = 5 s/rad²."""
-    return {**_elastic_pd(env), "K_H": 5.0, "K_tau": 1e4, "D_tau": 160.0, "feedforward": "none"}
+    return {**_elastic_pd(env, model), "K_H": 5.0, "K_tau": 1e4, "D_tau": 160.0, "feedforward": "none"}
 
 
 ELASTIC_JOINT_ARM_PLANT = Plant(

@@ -47,7 +47,8 @@ class Plant:
             desired configuration); ``gym.make`` keywords override them.
         controllers: controller name -> its default gains for this plant (keywords of the
             controller's gains class, :mod:`baselines.gains`), or a function of the
-            environment that returns them (for a plant whose robot is a keyword).
+            environment and the controller's own model (a ``RigidBodyModel``) that returns
+            them (for a plant whose robot is a keyword).
         conditions: the names of the imperfection conditions the designs are compared under
             on this plant (:mod:`baselines.conditions`), ``"nominal"`` first.
         residual_base: the controller the residual id puts the agent's action on.
@@ -61,7 +62,7 @@ class Plant:
     id: str
     env_class: str
     max_episode_steps: int
-    controllers: Mapping[str, Mapping[str, Any] | Callable[[gym.Env], Mapping[str, Any]]]
+    controllers: Mapping[str, Mapping[str, Any] | Callable[[gym.Env, Any], Mapping[str, Any]]]
     conditions: tuple[str, ...] = ("nominal",)
     kwargs: Mapping[str, Any] = dataclasses.field(default_factory=dict)
     residual_base: str | None = None

@@ -144,6 +144,17 @@ def test_the_residual_environments_of_a_urdf_robot(env_id):
     assert abs(info["H_tilde"]) < 0.05 * info["H_d"]
 
 
+def test_robot_gains_come_from_the_controllers_own_model():
+    # under a model error the gains are designed on the inertias the controller believes in:
+    # Λ = 1/diag(J M⁻¹ Jᵀ) scales with a uniform mass scale, and so does K_s
+    env = make(ARM, robot=THREE_LINK)
+    nominal = make_controller("friction-lc", env).gains.K_s
+    heavier = make_controller("friction-lc", env, model_mass_scale=1.2).gains.K_s
+    np.testing.assert_allclose(heavier, 1.2 * nominal, rtol=1e-12)
+    with pytest.raises(ValueError, match="model_mass_scale"):
+        make_controller("friction-lc", env, model_mass_scale=-1.0)
+
+
 def test_defaults_follow_the_robot():
     env = make(ARM, robot=THREE_LINK).unwrapped
     assert env.link_joints == ("j1", "j2", "j3")  # the prismatic finger is locked
