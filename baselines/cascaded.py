@@ -54,12 +54,12 @@ class CascadedController(AnalyticController):
 
     def __init__(self, env, gains: CascadedGains | None = None, **overrides):
         super().__init__(env, gains, **overrides)
-        plant = env.unwrapped
+        plant = self._described(env)
         g = self.gains
         self.K = plant.stiffness.copy()
         self.B = plant.motor_inertia.copy()
         self.rigid = RigidLimitCycleController(
-            env, RigidGains(K_H=g.K_H, K_x=g.K_x, D_x=g.D_x, model_mass_scale=g.model_mass_scale))
+            env, RigidGains(K_H=g.K_H, K_x=g.K_x, D_x=g.D_x, model=g.model, model_mass_scale=g.model_mass_scale))
         # one model for both laws (an adapting controller rescales it in place)
         self.rigid.model, self.rigid.task = self.model, self.task
         self.loop = SpringTorqueLoop(self.K, self.B, g.K_tau, g.D_tau, self.dt, g.discretization)

@@ -21,6 +21,25 @@ it is compared under (:attr:`lc_envs.registration.Plant.conditions`). The shippe
 - ``low-energy`` (FrictionArm): H_d = 0.05 J, a quarter of the default, where the arm moves
   slowly and sticks often, so the adaptive law can stall before it has learned.
 
+The plant-side conditions change the simulated robot through its plant options
+(:attr:`lc_envs.base_env.LimitCycleEnv.plant_options`), which never reach a controller's
+model: the controllers keep the description's. They lie outside the model adaptation's class
+(a density scale per link) wherever a link's mass, centre of mass and inertia change out of
+proportion, or where the error is not in the links at all:
+
+- ``payload-0.5kg`` (FrictionArm): a 0.5 kg tool 10 cm beyond the hand's centre of mass;
+  ``payload-1.5kg`` (ElasticArm): 1.5 kg at the tip of the last link (its mass + 30 %, the
+  centre of mass 4.6 cm towards the tip); ``payload-50%`` (the robot plants): half the last
+  link's mass, 5 cm from its centre of mass;
+- ``com-forearm-3cm`` (FrictionArm), ``com-link3-3cm`` (ElasticArm), ``com-last-2cm`` (the
+  robot plants): a link's centre of mass off by a few centimetres, its mass and central
+  inertia kept;
+- ``stiffness-10%`` and ``motor-inertia+20%`` (the elastic plants): the springs 10 % softer,
+  the motors 20 % heavier than the description states (Paper E's controller uses both);
+- ``link-friction`` (ElasticArm): viscous and Coulomb friction on the link joints
+  (0.2 N m s/rad, 0.2 N m), which Paper E's model E(3) does not have;
+- ``payload-...+delay+noise``: the payload together with ``delay-3`` and ``obs-noise``.
+
 A condition's controller options go to the analytic controller of a case, or to the base of
 a residual policy (``base_kwargs``); its plant options go to the environment.
 """
@@ -70,6 +89,42 @@ class Condition:
                              f"{env_id} (its conditions: {', '.join(plant.conditions)})")
 
 
+#: the plant-side part of the combined conditions: ``delay-3`` and ``obs-noise`` together
+_DELAY_NOISE = {"action_delay": 3, "obs_noise": 0.002}
+
+
+def _plant_side() -> tuple[Condition, ...]:
+    """The plant-side conditions (module docstring), each with its payload-and-sensing combination."""
+    payloads = (
+        ("payload-0.5kg", "plant: a 0.5 kg tool 10 cm beyond the hand's centre of mass, unknown to the controllers",
+         {"mass": 0.5, "offset": [0.0, 0.0, -0.1]}),
+        ("payload-1.5kg", "plant: 1.5 kg at the last link's tip (its mass + 30 %), unknown to the controllers",
+         {"mass": 1.5, "offset": [0.0, 0.0, 0.2]}),
+        ("payload-50%", "plant: half the last link's mass 5 cm from its centre of mass, unknown to the controllers",
+         {"mass_ratio": 0.5, "offset": [0.0, 0.0, 0.05]}),
+    )
+    out = []
+    for name, description, payload in payloads:
+        out.append(Condition(name, description, env_kwargs={"payload": payload}))
+        out.append(Condition(f"{name}+delay+noise", f"{description}; with delay-3 and obs-noise",
+                             env_kwargs={"payload": payload, **_DELAY_NOISE}))
+    return (
+        *out,
+        Condition("com-forearm-3cm", "plant: the forearm's centre of mass 3 cm further from the elbow",
+                  env_kwargs={"com_offset": [[0.0, 0.0, 0.0]] * 3 + [[0.0, 0.0, -0.03]] + [[0.0, 0.0, 0.0]] * 2}),
+        Condition("com-link3-3cm", "plant: the last link's centre of mass 3 cm off its axis, in the arm's plane",
+                  env_kwargs={"com_offset": [0.03, 0.0, 0.0]}),
+        Condition("com-last-2cm", "plant: the last link's centre of mass 2 cm off the description's",
+                  env_kwargs={"com_offset": [0.02, 0.0, 0.0]}),
+        Condition("stiffness-10%", "plant: springs 10 % softer than the controllers' model",
+                  env_kwargs={"stiffness_scale": 0.9}),
+        Condition("motor-inertia+20%", "plant: motor inertia 20 % above the controllers' model",
+                  env_kwargs={"motor_inertia_scale": 1.2}),
+        Condition("link-friction", "plant: link-joint friction f_v = f_c = 0.2 (Paper E's model has none)",
+                  env_kwargs={"link_viscous_friction": 0.2, "link_coulomb_friction": 0.2}),
+    )
+
+
 CONDITIONS: dict[str, Condition] = {c.name: c for c in (
     Condition("nominal", "the plant and the controllers' models as shipped"),
     Condition("model-mass-10%", "controller model: link masses and inertias x 0.9",
@@ -94,6 +149,7 @@ CONDITIONS: dict[str, Condition] = {c.name: c for c in (
               env_kwargs={"viscous_friction": 0.5, "coulomb_friction": 0.5}),
     Condition("low-energy", "H_d = 0.05 J (a quarter of the default): slow motion, frequent sticking",
               env_kwargs={"H_d": 0.05}),
+    *_plant_side(),
 )}
 
 

@@ -78,10 +78,10 @@ class ElasticLimitCycleController(AnalyticController):
 
     def __init__(self, env, gains: ElasticGains | None = None, **overrides):
         super().__init__(env, gains, **overrides)
-        plant = env.unwrapped
+        plant = self._described(env)
         g = self.gains
         self.eta_d = plant.eta_d.copy() if g.eta_d is None else g.eta_d.copy()
-        self.K = plant.stiffness.copy()  # springs and motors are the plant's (no mismatch there)
+        self.K = plant.stiffness.copy()  # the springs and motors of the description
         self.B = plant.motor_inertia.copy()
         self.potential = ElasticPotential(self.model, self.K, self.eta_d)
         self.minimizer = ConstrainedMinimizer(self.model, self.task.constraint)

@@ -132,8 +132,12 @@ class Gains:
     """Gains and options of one controller; see the subclasses.
 
     Attributes:
+        model: where the controller's model comes from: ``"nominal"``, the plant's description
+            (the environment's keywords less its plant options,
+            :attr:`lc_envs.base_env.LimitCycleEnv.nominal`), or ``"plant"``, the plant exactly as
+            simulated, plant options included (ideal-model runs).
         model_mass_scale: factor on the link masses and inertias of the controller's model
-            (one or per link, > 0); 1 is the plant's nominal model.
+            (one or per link, > 0); 1 is the model as it comes.
         adaptation: correct the model online from the measured energy balance
             (:mod:`baselines.adaptation`; the design ``<controller>+adaptation``).
         adaptation_window: spacing of the energy balance's windows [s].
@@ -147,6 +151,8 @@ class Gains:
     #: registry name of the controller these gains are for (for error messages)
     controller: ClassVar[str] = ""
 
+    model: str = choice("nominal", "plant", default="nominal",
+                        doc="the controller's model: the plant's description, or the plant as simulated")
     model_mass_scale: Any = _gain(_Array("diagonal", "n"), 1.0, "–")
     adaptation: bool = flag(False, doc="adapt the model's link scales from the measured energy balance")
     adaptation_window: float = scalar(0.1, unit="s", strict=True, doc="spacing of the energy balance's windows")
@@ -184,7 +190,7 @@ class Gains:
 
     @property
     def nominal_model(self) -> bool:
-        """True if the controller uses the plant's own model (every mass scale is 1)."""
+        """True if the controller uses its model as it comes (every mass scale is 1)."""
         return bool(np.all(np.asarray(self.model_mass_scale) == 1.0))
 
 
@@ -264,9 +270,11 @@ class CascadedGains(Gains):
 def default_gains(gains_class: type[Gains], plant: Plant, env=None, model_mass_scale: Any = 1.0) -> Gains:
     """The default gains of ``gains_class``'s controller on a plant, from its declaration.
 
-    A declared function of the robot is called with ``env`` (the unwrapped plant) and the
-    controller's own model: the nominal one with ``model_mass_scale`` applied, so that gains
-    designed from inertias use the inertias the controller believes in, not the plant's.
+    A declared function of the robot is called with ``env`` (the plant the controller's model
+    comes from: the unwrapped plant's description, :attr:`~lc_envs.base_env.LimitCycleEnv.nominal`,
+    or the plant itself with ``model="plant"``) and the controller's own model: that plant's
+    with ``model_mass_scale`` applied, so that gains designed from inertias use the inertias
+    the controller believes in, not the plant's.
 
     Raises:
         ValueError: if the plant declares no gains for that controller.

@@ -47,16 +47,23 @@ from baselines.gains import Gains, default_gains
 from lc_envs.base_env import LimitCycleEnv
 from lc_envs.registration import plant_of
 
-__all__ = ["AnalyticController"]
+__all__ = ["AnalyticController", "described_plant"]
+
+
+def described_plant(plant: LimitCycleEnv, model: str) -> LimitCycleEnv:
+    """The plant a controller's model comes from: ``plant.nominal`` (its description, without
+    the plant options) for ``model="nominal"``, the plant as simulated for ``model="plant"``."""
+    return plant if model == "plant" else plant.nominal
 
 
 class AnalyticController(ABC):
     """Base class of the analytic limit-cycle controllers.
 
     Args:
-        env: the environment (wrapped or not); the controller reads its task, its control
-            period and observation layout, and its Pinocchio model (nominal, or perturbed
-            through ``model_mass_scale``).
+        env: the environment (wrapped or not); the controller reads its control period and
+            observation layout, and from the plant's description (``gains.model``,
+            :func:`described_plant`) its task and its Pinocchio model (perturbed through
+            ``model_mass_scale``): a plant option never reaches the controller's model.
         gains: the controller's gains (default: the plant declaration's, :func:`~baselines.gains.default_gains`).
         **overrides: single gains or options replacing those of ``gains``.
     """
@@ -76,10 +83,14 @@ class AnalyticController(ABC):
             raise TypeError(f"{self.name} needs an lc_envs plant environment (gym.make('lc_envs/...')), got {env!r}")
         declaration = plant_of(plant)
         if gains is None:
-            gains = default_gains(self.gains_class, declaration, plant, overrides.get("model_mass_scale", 1.0))
+            source = described_plant(plant, overrides.get("model", "nominal"))
+            gains = default_gains(self.gains_class, declaration, source, overrides.get("model_mass_scale", 1.0))
         if not isinstance(gains, self.gains_class):
             raise TypeError(f"{self.name} takes {self.gains_class.__name__}, got {type(gains).__name__}")
         self.gains = gains.replace(**overrides).shaped(plant.dynamics.nq)
+        #: the plant the controller's model comes from (``gains.model``): its description, or the
+        #: plant itself; never held, so that a copy of the controller does not copy it
+        source = described_plant(plant, self.gains.model)
         #: the id of the plant the controller was built for
         self.env_id = declaration.id
         self.dt = plant.control_dt
@@ -96,10 +107,10 @@ class AnalyticController(ABC):
         adaptive = self.gains.adaptation
         # an adapting controller rescales its model in place: it needs a copy of its own
         own = adaptive or not self.gains.nominal_model
-        self.model = plant.dynamics.perturbed(self.gains.model_mass_scale) if own else plant.dynamics
-        self._plant_task = plant.task
+        self.model = source.dynamics.perturbed(self.gains.model_mass_scale) if own else source.dynamics
+        self._described_task = source.task
         #: the task as the controller's model sees it (its energy, nullspace terms, q̄)
-        self.task = plant.task.for_model(self.model)
+        self.task = source.task.for_model(self.model)
         self._last: dict[str, Any] = {}
         self._batch: list[AnalyticController] = []
         #: the model's online correction (None unless ``adaptation``)
@@ -181,7 +192,7 @@ class AnalyticController(ABC):
     def _model_changed(self) -> None:
         """Refresh the model-dependent parts after the model's parameters changed (the task's q̄
         and U(q̄); subclasses add their own)."""
-        self.task = self._plant_task.for_model(self.model)
+        self.task = self._described_task.for_model(self.model)
 
     @abstractmethod
     def _reset(self, *parts: np.ndarray) -> None:
@@ -192,6 +203,10 @@ class AnalyticController(ABC):
         """The torques for the ``plant_parts`` of an observation, H_d [J] and the added link
         torque (or None); commits the internal state of the next tick only once everything
         is computed."""
+
+    def _described(self, env) -> LimitCycleEnv:
+        """The plant of ``env`` that the controller's model comes from (:func:`described_plant`)."""
+        return described_plant(env.unwrapped, self.gains.model)
 
     def _checked(self, obs) -> np.ndarray:
         """The observation as float64, or ValueError naming what is wrong with it."""

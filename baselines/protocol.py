@@ -1,9 +1,10 @@
 """The policy protocol: what the rollouts, the runner and the Floquet estimate call.
 
 Analytic controllers (:class:`~baselines.policy.AnalyticController`), trained policies
-(:class:`~baselines.learned.SB3Policy`) and the zero residual
-(:class:`~baselines.residual.ZeroResidual`) all satisfy :class:`Policy`; :func:`make_policy`
-builds any of them by name.
+(:class:`~baselines.learned.SB3Policy`), the zero residual
+(:class:`~baselines.residual.ZeroResidual`) and the hand-written residual rules
+(:mod:`baselines.rules`) all satisfy :class:`Policy`; :func:`make_policy` builds any of them
+by name.
 """
 
 from __future__ import annotations
@@ -41,22 +42,25 @@ class Policy(Protocol):
 
 def policy_names(env_id: str | None = None) -> list[str]:
     """The names :func:`make_policy` accepts (those for ``env_id`` if given): the registry's
-    controllers and ``"zero-residual"``."""
+    controllers, ``"zero-residual"`` and the residual rules."""
     from baselines.registry import controller_names
     from baselines.residual import ZeroResidual
+    from baselines.rules import RULES
 
-    return [*controller_names(env_id), ZeroResidual.name]
+    return [*controller_names(env_id), ZeroResidual.name, *RULES]
 
 
 def make_policy(name: str, env: gym.Env, **kwargs: Any) -> Policy:
     """The policy of a name for ``env``: ``"zero-residual"`` (the base of a residual
-    environment alone, no options) or a registry controller with its options
-    (:func:`baselines.make_controller`, ``"<controller>+adaptation"`` included)."""
+    environment alone) or a residual rule (:mod:`baselines.rules`), neither with options, or a
+    registry controller with its options (:func:`baselines.make_controller`,
+    ``"<controller>+adaptation"`` included)."""
     from baselines.registry import make_controller
     from baselines.residual import ZeroResidual
+    from baselines.rules import RULES
 
-    if name == ZeroResidual.name:
+    if name == ZeroResidual.name or name in RULES:
         if kwargs:
             raise ValueError(f"{name} takes no options, got {', '.join(kwargs)}")
-        return ZeroResidual(env)
+        return ZeroResidual(env) if name == ZeroResidual.name else RULES[name](env)
     return make_controller(name, env, **kwargs)

@@ -12,9 +12,9 @@ ways of :mod:`baselines.residual_modes` (``.mode``). It is a ``gym.Env`` of its 
 - Observation: ``[measured plant state, H_d, H̃, x, ẋ, v, H̃_base]`` (+ the base's internal
   state with ``base_state=True``, + the mode's features), named by ``obs_slices``. H̃ =
   H − H_d, x, ẋ and v are computed from the measured state (with the plant's noise and
-  delay) by the base controller's model, or by the plant's nominal model without a base (the
-  model a controller built for the plant has); H̃_base is the base's own energy error, with
-  its internal state (E(14) with η for elastic-lc).
+  delay) by the base controller's model, or by the model of the plant's description without a
+  base (the model a controller built for the plant has, :attr:`ResidualEnv.model_task`);
+  H̃_base is the base's own energy error, with its internal state (E(14) with η for elastic-lc).
 - Reward: the plant's, summed over the held ticks; ``info`` is the last tick's, with the
   effort integrals summed over the held ticks and the peak their maximum, and
   ``base_torque``, ``residual_torque`` [N m].
@@ -237,10 +237,16 @@ class ResidualEnv(gym.Env):
             return np.zeros_like(self._high)
         return self.base.act(self.mode.base_observation(a, self._obs), link_torque=link_torque)
 
+    @property
+    def model_task(self):
+        """The task as the policy's side sees it: the base's model's view (its current model,
+        adapted or drawn), or the plant's description's without a base (never the plant's exact
+        task, which is for the reward and the metrics)."""
+        return self.plant.nominal.task if self.base is None else self.base.task
+
     def _features(self, obs: np.ndarray) -> np.ndarray:
         base = self.base  # drawn anew at each reset
-        task = self.plant.task if base is None else base.task
-        h, x, xdot, v = task.terms(obs[self._q_slice], obs[self._qdot_slice])
+        h, x, xdot, v = self.model_task.terms(obs[self._q_slice], obs[self._qdot_slice])
         h_d = obs[self._h_d_index]
         parts = [obs, [h - h_d], x, xdot, [v]]
         if base is not None:

@@ -128,7 +128,8 @@ class Nullspace(ResidualMode):
 
     def torque(self, action: np.ndarray, obs: np.ndarray) -> np.ndarray:
         push = float(action[-1]) * self.gate(obs)
-        n_row = self.env.plant.task.nullspace.projector(obs[self._q_slice])
+        # the direction of the plant's description (its model, not the plant's exact one)
+        n_row = self.env.plant.nominal.task.nullspace.projector(obs[self._q_slice])
         return (self.scale * push) * n_row
 
 

@@ -2,10 +2,12 @@
 policies they use.
 
 A design is an analytic controller with its options (``<controller>+adaptation``: with its
-model corrected online from the measured energy balance, :mod:`baselines.adaptation`), or a
-policy trained with ``lc-train`` and shipped in ``eval/policies/<name>`` (:data:`POLICIES`: how
-each was trained; the command ``python benchmarks/train_designs.py`` retrains them all from
-their seeds). Every design sees only what a robot's controller measures (the observation
+model corrected online from the measured energy balance, :mod:`baselines.adaptation`), a
+hand-written residual rule on a base (:data:`RULE_DESIGNS`, :mod:`baselines.rules`: the
+non-learned policy of a residual mode, which a learned residual in that mode has to beat), or
+a policy trained with ``lc-train`` and shipped in ``eval/policies/<name>`` (:data:`POLICIES`:
+how each was trained; the command ``python benchmarks/train_designs.py`` retrains them all
+from their seeds). Every design sees only what a robot's controller measures (the observation
 contract of :mod:`baselines.residual`); docs/designs.md has the evidence for the forms below.
 
 - ElasticArm: no residual is shipped. elastic-lc+adaptation leaves errors at the level of the
@@ -39,7 +41,8 @@ from typing import Any
 from lc_envs.plants import ELASTIC_ARM, FRICTION_ARM
 from lc_envs.registration import residual_id
 
-__all__ = ["ANALYTIC_DESIGNS", "ELASTIC_RESIDUAL_TRIED", "LEARNED_DESIGNS", "POLICIES", "POLICY_DIR", "PolicySpec"]
+__all__ = ["ANALYTIC_DESIGNS", "ELASTIC_RESIDUAL_TRIED", "LEARNED_DESIGNS", "POLICIES", "POLICY_DIR", "RULE_DESIGNS",
+           "PolicySpec"]
 
 #: the shipped policies (package data: there in a source checkout and in an installed wheel alike)
 POLICY_DIR = Path(__file__).resolve().parent / "policies"
@@ -101,6 +104,16 @@ POLICIES: dict[str, PolicySpec] = {
     "rigid-lc-residual": PolicySpec(residual_id(FRICTION_ARM), {"base": "rigid-lc", "mode": "nullspace", "scale": 2.0,
                                                                 **_FRICTION_REWARD},
                                     _TIMESTEPS, algo="td3", hyperparams=_TD3),
+}
+
+#: per arm, the hand-written residual rules (baselines.rules), each in the residual environment of
+#: its mode: (design, rule, residual id, its keywords); the base of a learned design in the same
+#: mode, or the arm's best analytic base where none is shipped
+RULE_DESIGNS: dict[str, tuple[tuple[str, str, str, dict[str, Any]], ...]] = {
+    ELASTIC_ARM: (("elastic-lc+adaptation+link_target-integral", "link_target-integral", residual_id(ELASTIC_ARM),
+                   {"base": "elastic-lc+adaptation", "mode": "link_target"}),),
+    FRICTION_ARM: (("friction-lc+adaptation+push-sign-v", "push-sign-v", residual_id(FRICTION_ARM),
+                    {"base": "friction-lc+adaptation", "mode": "push", "scale": 2.0}),),
 }
 
 #: per arm, the analytic designs: (design, controller, options)

@@ -8,7 +8,7 @@ from typing import Any
 
 from baselines.conditions import conditions_for
 from eval.case import Case, Grid, Scenario, Sweep
-from eval.designs import ANALYTIC_DESIGNS, LEARNED_DESIGNS, POLICIES, POLICY_DIR
+from eval.designs import ANALYTIC_DESIGNS, LEARNED_DESIGNS, POLICIES, POLICY_DIR, RULE_DESIGNS
 from eval.scenarios_papers import FRICTION_H_D
 from lc_envs.plants import ELASTIC_ARM, FRICTION_ARM
 
@@ -149,6 +149,9 @@ def _designs(name: str, env_id: str) -> Scenario:
             cases.append(Case(f"{design}@{condition.name}", env_id, controller,
                               {**_DESIGN_ENV, **condition.env_kwargs}, {**options, **condition.controller_kwargs},
                               group=design, design=design, condition=condition.name))
+        for design, rule, rid, kwargs in RULE_DESIGNS[env_id]:
+            cases.append(Case(f"{design}@{condition.name}", rid, rule, condition.residual_env_kwargs(kwargs),
+                              group=design, design=design, condition=condition.name))
         for design, policy in LEARNED_DESIGNS[env_id]:
             spec = POLICIES[policy]
             cases.append(Case(f"{design}@{condition.name}", spec.env_id, f"{spec.algo}+{spec.base}",
@@ -156,7 +159,8 @@ def _designs(name: str, env_id: str) -> Scenario:
                               group=design, design=design, condition=condition.name))
     arm = env_id.split("/")[1].split("-")[0]
     conditions = ", ".join(c.name for c in conditions_for(env_id))
-    designs = ", ".join([d for d, *_ in ANALYTIC_DESIGNS[env_id]] + [d for d, _ in LEARNED_DESIGNS[env_id]])
+    designs = ", ".join([d for d, *_ in ANALYTIC_DESIGNS[env_id]] + [d for d, *_ in RULE_DESIGNS[env_id]]
+                        + [d for d, _ in LEARNED_DESIGNS[env_id]])
     return Scenario(name=name, description=(
         f"The designs compared on {arm}: {designs}, under {conditions}; 5 seeded random starts never used in "
         f"training, 10 s; the learned designs are the shipped eval/policies/ (benchmarks/train_designs.py)"),

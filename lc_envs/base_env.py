@@ -23,6 +23,17 @@ configuration, ``info`` with the reward terms), with these differences:
   parts under the observation's slice names (e.g. ``{"q": ..., "qdot": ...}``); joint speeds
   above ``max_joint_velocity`` are rejected, since such a state would end the episode at once.
 
+**The plant and its description.** A plant's keywords are of two kinds. Most describe the
+robot and its task (the MJCF file or URDF, the joints, q_d, H_d, ...); the plant's
+:attr:`~LimitCycleEnv.plant_options` (masses, inertias, a payload, friction, springs and
+motors) change the simulated robot alone: what a controller designed from the description
+would not know. :attr:`~LimitCycleEnv.nominal` is the plant as described, this environment's
+keywords without its plant options (itself where none is set); every controller builds its
+model from it (``baselines.policy``), so that ``gym.make(id, mass_scale=1.5)`` is a plant
+heavier than its controllers believe, not a perfectly known heavier plant. Task defaults
+that follow from the robot (Arm-v0's k_n and H_d) follow from the description too, so that
+plant and controllers share one task.
+
 Every step's ``info`` holds the task's terms at the true state (:meth:`LimitCycleTask.info
 <lc_envs.tasks.LimitCycleTask.info>`: H, H_d, H̃, x, ẋ, v), the reward terms
 (:mod:`lc_envs.reward`) and the tick's effort: ``motor_power`` uᵀω [W],
@@ -49,6 +60,7 @@ from lc_envs.config import INITIAL_STATES, EnvConfig
 from lc_envs.divergence import DivergenceCheck, diverged_info
 from lc_envs.dynamics import RigidBodyModel
 from lc_envs.observation import ObservationLayout, as_slice
+from lc_envs.plant_edits import add_payload, as_com_offset, shift_com
 from lc_envs.pushes import PushSchedule
 from lc_envs.rendering import PACED_MODES, RENDER_FPS, FramePacer, camera_names, resolve_camera
 from lc_envs.reward import LimitCycleReward
@@ -65,10 +77,22 @@ class LimitCycleEnv(MujocoEnv):
     config_class: ClassVar[type[EnvConfig]]
     #: the free camera's pose (``camera_name=None``)
     default_camera_config: ClassVar[dict[str, Any]] = {}
+    #: the keywords that change the simulated plant alone, never a controller's model (module docstring)
+    plant_options: ClassVar[tuple[str, ...]] = ("payload", "com_offset")
+    #: keywords of what is sensed, applied or done to the plant, not of what it is: the
+    #: description (:attr:`nominal`) is built without them
+    _not_described: ClassVar[tuple[str, ...]] = ("obs_noise", "action_delay", "pushes")
 
     def __init__(self, render_mode: str | None = None, width: int = 480, height: int = 480,
                  camera_name: str | None = "side", **kwargs: Any):
         self.config = self.config_class.from_kwargs(type(self).__name__, kwargs)
+        defaults = self.config_class()
+        #: the plant options this environment was given, where they differ from their defaults
+        self.plant_kwargs = {k: v for k, v in kwargs.items()
+                             if k in self.plant_options and not _same(v, getattr(defaults, k))}
+        self._described_kwargs = {k: v for k, v in kwargs.items()
+                                  if k not in self.plant_options and k not in self._not_described}
+        self._nominal: LimitCycleEnv | None = None
         self._physics_dt = self.config.physics_dt  # None until the plant's default is read
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
@@ -204,6 +228,7 @@ class LimitCycleEnv(MujocoEnv):
         self.link_joints = self._link_joints(model)
         self.config.validate_dims(len(self.link_joints))
         self._apply_plant_overrides(model)
+        self._apply_plant_edits(model)
         limit = as_vector(self.config.torque_limit, model.nu, "torque_limit", low=0.0, low_inclusive=False)
         model.actuator_ctrlrange[:] = np.column_stack([-limit, limit])
         self.torque_limit = limit
@@ -211,6 +236,17 @@ class LimitCycleEnv(MujocoEnv):
         model.vis.global_.offwidth = max(model.vis.global_.offwidth, self.width)
         model.vis.global_.offheight = max(model.vis.global_.offheight, self.height)
         return model, mujoco.MjData(model)
+
+    def _apply_plant_edits(self, model: mujoco.MjModel) -> None:
+        """The centres of mass moved (``com_offset``), then the payload fixed to the last link."""
+        cfg = self.config
+        bodies = [model.jnt_bodyid[model.joint(j).id] for j in self.link_joints]
+        cfg.com_offset = as_com_offset(cfg.com_offset, len(bodies))
+        if cfg.com_offset is not None:
+            for body, offset in zip(bodies, cfg.com_offset, strict=True):
+                shift_com(model, body, offset)
+        if cfg.payload is not None:
+            add_payload(model, bodies[-1], cfg.payload)
 
     # --- properties used by controllers -----------------------------------------------------
 
@@ -233,6 +269,18 @@ class LimitCycleEnv(MujocoEnv):
     def plant(self) -> LimitCycleEnv:
         """The plant itself (a residual environment's ``plant`` is the plant it acts on)."""
         return self
+
+    @property
+    def nominal(self) -> LimitCycleEnv:
+        """The plant as its description states it: an environment of this class with this one's
+        keywords less its plant options (and less noise, delay and pushes), built when first
+        asked for; this environment itself where no plant option is set. Controllers take
+        their model, their view of the task and the springs and motors they know from it."""
+        if not self.plant_kwargs:
+            return self
+        if self._nominal is None:
+            self._nominal = type(self)(**self._described_kwargs)
+        return self._nominal
 
     def plant_state(self) -> np.ndarray:
         """The plant's exact state in the observation's layout without H_d (no observation noise)."""
@@ -375,3 +423,13 @@ class LimitCycleEnv(MujocoEnv):
     def _get_obs(self, h_d: float) -> np.ndarray:
         noise = self.config.obs_noise
         return self._layout.observe(self._qpos, self._qvel, h_d, noise, self.np_random if noise > 0.0 else None)
+
+
+def _same(value: Any, default: Any) -> bool:
+    """True if a keyword's value is its default (a number or per-joint list equal to it, or both None)."""
+    if value is None or default is None:
+        return value is default
+    try:
+        return bool(np.all(np.asarray(value, dtype=float) == np.asarray(default, dtype=float)))
+    except (TypeError, ValueError):
+        return False

@@ -7,6 +7,7 @@ import os
 from importlib import resources
 from typing import Any
 
+from lc_envs.plant_edits import as_payload
 from lc_envs.schedule import EnergySchedule
 from lc_envs.validation import as_integer, as_scalar, check_keys
 
@@ -46,6 +47,12 @@ class EnvConfig:
             observation (its units: rad, rad/s); H_d and ``info`` stay exact. Seeded by reset.
         action_delay: the motors apply the action received this many control periods earlier
             (zero torque until the first one arrives); an integer >= 0.
+        payload: a tool payload the description lacks, ``{"mass": kg, "offset": [x, y, z] m}`` (or
+            ``"mass_ratio"`` instead of ``"mass"``: that many times the last link's mass):
+            a point mass at that offset from the last link's centre of mass, in the link's body
+            frame (:mod:`lc_envs.plant_edits`); a plant option.
+        com_offset: displacements [m] of the links' centres of mass from the description's, n
+            rows of 3 (body frames), or one [x, y, z] for the last link; a plant option.
     """
 
     H_d: float | list = 1.0
@@ -64,6 +71,8 @@ class EnvConfig:
     max_joint_velocity: float = 200.0
     obs_noise: float = 0.0
     action_delay: int = 0
+    payload: dict | None = None
+    com_offset: list | None = None
 
     @classmethod
     def from_kwargs(cls, env_name: str, kwargs: dict[str, Any]) -> EnvConfig:
@@ -93,6 +102,7 @@ class EnvConfig:
         self.max_joint_velocity = as_scalar(self.max_joint_velocity, "max_joint_velocity", low=0.0, low_inclusive=False)
         self.obs_noise = as_scalar(self.obs_noise, "obs_noise", low=0.0)
         self.action_delay = as_integer(self.action_delay, "action_delay (control periods)", low=0)
+        self.payload = as_payload(self.payload)
 
     def validate_dims(self, n: int) -> None:
         """Check the per-joint fields against the n link joints of the compiled model (after

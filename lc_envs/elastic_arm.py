@@ -26,14 +26,42 @@ from lc_envs.potentials import ElasticPotential
 from lc_envs.tasks import LimitCycleTask
 from lc_envs.validation import as_scalar, as_vector
 
-__all__ = ["ElasticArmConfig", "ElasticArmEnv"]
+__all__ = ["ElasticArmConfig", "ElasticArmEnv", "SeriesElasticOptions"]
 
 PAPER_START_OFFSET = np.array([0.05, -0.10, 0.15])
 RANDOM_START_ALONG = (0.1, 0.3)  # rad along the submanifold, either direction
 
 
 @dataclasses.dataclass
-class ElasticArmConfig(MjcfConfig):
+class SeriesElasticOptions:
+    """Plant options of every series-elastic arm: errors of its springs and motors and the link
+    friction that Paper E's model E(3) does not have (none reaches a controller's model).
+
+    Attributes:
+        stiffness_scale: factor on the plant's spring stiffness K (one or n, > 0).
+        motor_inertia_scale: factor on the plant's motor inertia B (one or n, > 0).
+        link_viscous_friction: viscous friction on the link joints [N m s/rad], one or n
+            values >= 0 (None: the description's, none on the shipped arms).
+        link_coulomb_friction: Coulomb friction on the link joints [N m], one or n values >= 0
+            (None: the description's).
+    """
+
+    stiffness_scale: float | list = 1.0
+    motor_inertia_scale: float | list = 1.0
+    link_viscous_friction: float | list | None = None
+    link_coulomb_friction: float | list | None = None
+
+    def validate_elastic(self, n: int) -> None:
+        for name in ("stiffness_scale", "motor_inertia_scale"):
+            setattr(self, name, as_vector(getattr(self, name), n, name, low=0.0, low_inclusive=False))
+        for name in ("link_viscous_friction", "link_coulomb_friction"):
+            value = getattr(self, name)
+            if value is not None:
+                setattr(self, name, as_vector(value, n, name, low=0.0))
+
+
+@dataclasses.dataclass
+class ElasticArmConfig(SeriesElasticOptions, MjcfConfig):
     """Keyword arguments of ElasticArmEnv (on top of :class:`~lc_envs.config.MjcfConfig`).
 
     Attributes:
@@ -77,6 +105,7 @@ class ElasticArmConfig(MjcfConfig):
             value = getattr(self, name)
             if value is not None:
                 setattr(self, name, as_vector(value, n, name, low=0.0, low_inclusive=False))
+        self.validate_elastic(n)
         if self.q_star is not None:
             self.q_star = as_vector(self.q_star, n, "q_star")
         if self.eta_d is not None:
@@ -136,6 +165,8 @@ class ElasticArmEnv(LimitCycleEnv):
     """
 
     config_class = ElasticArmConfig
+    plant_options = (*LimitCycleEnv.plant_options, "link_mass", "link_inertia", "stiffness", "motor_inertia",
+                     "stiffness_scale", "motor_inertia_scale", "link_viscous_friction", "link_coulomb_friction")
     default_camera_config: ClassVar[dict] = {"distance": 2.8, "elevation": -5.0, "azimuth": 90.0,
                                              "lookat": np.array([0.0, 0.0, 0.6])}
 
@@ -180,6 +211,13 @@ class ElasticArmEnv(LimitCycleEnv):
                 model.body_inertia[model.jnt_bodyid[model.joint(rotor).id]] = cfg.motor_inertia[i]
             if cfg.stiffness is not None:
                 model.tendon_stiffness[self._spring_tendons[i]] = cfg.stiffness[i]
+            model.tendon_stiffness[self._spring_tendons[i]] *= cfg.stiffness_scale[i]
+            model.body_inertia[model.jnt_bodyid[model.joint(rotor).id]] *= cfg.motor_inertia_scale[i]
+        dofs = [model.joint(j).dofadr[0] for j in self.link_joints]
+        if cfg.link_viscous_friction is not None:
+            model.dof_damping[dofs] = cfg.link_viscous_friction
+        if cfg.link_coulomb_friction is not None:
+            model.dof_frictionloss[dofs] = cfg.link_coulomb_friction
         self.rotor_qpos = np.array([model.joint(j).qposadr[0] for j in self.rotor_joints])
         self.rotor_dofs = np.array([model.joint(j).dofadr[0] for j in self.rotor_joints])
         #: K [N m/rad] and B [kg m^2] of the plant, diagonal entries (a rotor's inertia about

@@ -27,7 +27,7 @@ import numpy as np
 
 from lc_envs.constraint_spec import build_constraint
 from lc_envs.dynamics import RigidBodyModel
-from lc_envs.elastic_arm import ElasticArmEnv
+from lc_envs.elastic_arm import ElasticArmEnv, SeriesElasticOptions
 from lc_envs.friction_arm import paper_start
 from lc_envs.potentials import ElasticPotential
 from lc_envs.robot_arm import TORQUE_SHARE, RobotConfig, RobotPlant, default_frequency, stiffness_along
@@ -42,8 +42,9 @@ MOTOR_INERTIA_RATIO = 0.3
 
 
 @dataclasses.dataclass
-class ElasticRobotArmConfig(RobotConfig):
-    """Keyword arguments of ElasticRobotArmEnv (on top of :class:`~lc_envs.robot_arm.RobotConfig`).
+class ElasticRobotArmConfig(SeriesElasticOptions, RobotConfig):
+    """Keyword arguments of ElasticRobotArmEnv (on top of :class:`~lc_envs.robot_arm.RobotConfig`
+    and the plant options of :class:`~lc_envs.elastic_arm.SeriesElasticOptions`).
 
     Attributes:
         stiffness: joint stiffness K [N m/rad], one or n values > 0 (None: the module's default).
@@ -58,6 +59,7 @@ class ElasticRobotArmConfig(RobotConfig):
             value = getattr(self, name)
             if value is not None:
                 setattr(self, name, as_vector(value, n, name, low=0.0, low_inclusive=False))
+        self.validate_elastic(n)
 
 
 class ElasticRobotArmEnv(RobotPlant, ElasticArmEnv):
@@ -119,6 +121,8 @@ class ElasticRobotArmEnv(RobotPlant, ElasticArmEnv):
 
     def _build_task(self) -> LimitCycleTask:
         cfg = self.config
+        if self.plant_kwargs:
+            cfg.adopt(self.nominal.config)
         model = self.dynamics
         constraint = build_constraint(cfg.constraint, model, cfg.q_d)
         # q* is where the springs hold the arm: on the submanifold, nearest q_d

@@ -138,6 +138,7 @@ class FrictionArmEnv(LimitCycleEnv):
     """
 
     config_class = FrictionArmConfig
+    plant_options = (*LimitCycleEnv.plant_options, "mass_scale", "viscous_friction", "coulomb_friction")
     default_camera_config: ClassVar[dict] = {"distance": 2.2, "elevation": -10.0, "azimuth": 125.0,
                                              "lookat": np.array([0.1, -0.2, 1.0])}
     @property

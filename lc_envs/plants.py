@@ -62,7 +62,8 @@ ELASTIC_ARM_PLANT = Plant(
                      "feedforward": "none"},
     },
     conditions=("nominal", "model-mass-10%", "model-mass+10%", "model-mass+25%", "model-payload", "delay-3",
-                "obs-noise"),
+                "obs-noise", "payload-1.5kg", "com-link3-3cm", "stiffness-10%", "motor-inertia+20%", "link-friction",
+                "payload-1.5kg+delay+noise"),
     residual_base="elastic-lc",
     residual_scale={"motor": 20.0, "link": 5.0},
     constraint_unit="m, rad",
@@ -79,7 +80,7 @@ FRICTION_ARM_PLANT = Plant(
                      "adaptation_threshold": 0.03},
     },
     conditions=("nominal", "model-mass+20%", "model-mass+35%", "model-forearm-30%", "delay-3", "obs-noise",
-                "friction-x2", "low-energy"),
+                "friction-x2", "low-energy", "payload-0.5kg", "com-forearm-3cm", "payload-0.5kg+delay+noise"),
     residual_base="friction-lc",
     residual_scale={"motor": 2.0, "link": 2.0},
 )
@@ -118,7 +119,8 @@ ARM_PLANT = Plant(
     env_class="lc_envs.robot_arm:RobotArmEnv",
     max_episode_steps=20_000,
     controllers={"friction-lc": arm_friction_gains, "rigid-lc": arm_rigid_gains},
-    conditions=("nominal", "model-mass+20%", "delay-3", "obs-noise"),
+    conditions=("nominal", "model-mass+20%", "delay-3", "obs-noise", "payload-50%", "com-last-2cm",
+                "payload-50%+delay+noise"),
     residual_base="friction-lc",
     residual_scale={"motor": 1.0, "link": 1.0},
 )
@@ -155,7 +157,8 @@ ELASTIC_JOINT_ARM_PLANT = Plant(
     env_class="lc_envs.elastic_robot_arm:ElasticRobotArmEnv",
     max_episode_steps=20_000,
     controllers={"elastic-lc": arm_elastic_gains, "cascaded": arm_cascaded_gains},
-    conditions=("nominal", "model-mass+10%", "delay-3", "obs-noise"),
+    conditions=("nominal", "model-mass+10%", "delay-3", "obs-noise", "payload-50%", "com-last-2cm", "stiffness-10%",
+                "motor-inertia+20%", "payload-50%+delay+noise"),
     residual_base="elastic-lc",
     residual_scale={"motor": 1.0, "link": 1.0},
 )

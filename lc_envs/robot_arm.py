@@ -122,6 +122,15 @@ class RobotConfig(EnvConfig):
             self.torque_limit = arm.effort.tolist()
         self.torque_limit = as_vector(self.torque_limit, n, "torque_limit", low=0.0, low_inclusive=False)
 
+    def adopt(self, described: RobotConfig) -> None:
+        """Take the defaults that follow from the robot from the configuration of its description
+        (:attr:`~lc_envs.base_env.LimitCycleEnv.nominal`): a plant with plant options set has the
+        task of the robot as described, not one derived from what its controllers do not know."""
+        for name in self._derived:
+            setattr(self, name, getattr(described, name))
+        self.schedule = described.schedule
+        self._derived = set()
+
     def derive_energy(self, stiffness_along: float) -> None:
         """H_d = ½ k (0.1 rad)² with k the potential's stiffness along the submanifold [N m/rad],
         and the energy weight 1/H_d², where they follow from the robot."""
@@ -161,6 +170,11 @@ class RobotArmConfig(RobotConfig):
             f_v, f_c = arm.entry.friction
             self.viscous_friction = f_v if self.viscous_friction is None else self.viscous_friction
             self.coulomb_friction = f_c if self.coulomb_friction is None else self.coulomb_friction
+
+    def adopt(self, described: RobotArmConfig) -> None:
+        if self.k_n is None:
+            self.k_n = described.k_n
+        super().adopt(described)
 
     def validate_dims(self, n: int) -> None:
         self.mass_scale = as_vector(self.mass_scale, n, "mass_scale", low=0.0, low_inclusive=False)
@@ -294,6 +308,8 @@ class RobotArmEnv(RobotPlant, FrictionArmEnv):
 
     def _build_task(self) -> LimitCycleTask:
         cfg = self.config
+        if self.plant_kwargs:
+            cfg.adopt(self.nominal.config)
         model = self.dynamics
         constraint = build_constraint(cfg.constraint, model, cfg.q_d)
         q_bar = self._task_point(constraint, QuadraticPotential(1.0, cfg.q_d))

@@ -17,6 +17,8 @@ import lc_envs  # noqa: F401
 from baselines import make_controller
 from baselines.residual import ResidualEnv
 from baselines.residual_modes import MODES
+from baselines.rules import RULES
+from eval.designs import RULE_DESIGNS
 
 #: the plant's exact task quantities in ``info``
 TASK_KEYS = ("H", "H_tilde", "x", "xdot", "v")
@@ -100,6 +102,32 @@ def test_adapting_controllers_act_from_the_measured_state_alone(env_id, controll
     again = [replay.act(o) for o in observations[:-1]]
     np.testing.assert_array_equal(np.array(commands), np.array(again))
     assert np.abs(ctrl.adaptation.estimate[:ctrl.adaptation.n] - 1.0).max() > 0.0
+
+
+@pytest.mark.parametrize(("rid", "rule", "kwargs"), [(rid, rule, kwargs) for designs in RULE_DESIGNS.values()
+                                                     for _, rule, rid, kwargs in designs])
+def test_hand_written_rules_act_from_the_measured_state_alone(rid, rule, kwargs):
+    """Each rule design's observations and actions, under a plant-side payload with noise, are
+    the same whatever the plant's info holds."""
+    kwargs = {**kwargs, "episode_seconds": 0.5, "obs_noise": 0.001, "payload": {"mass_ratio": 0.3}}
+
+    def run(blind: bool):
+        env = _residual_env(rid, blind, **kwargs)
+        policy = RULES[rule](env)
+        obs, _ = env.reset(seed=5)
+        policy.reset(obs)
+        observations, actions = [obs], []
+        for _ in range(40):
+            action = policy.act(obs)
+            obs, *_ = env.step(action)
+            observations.append(obs)
+            actions.append(action)
+        return np.array(observations), np.array(actions)
+
+    seeing, blind = run(False), run(True)
+    for a, b in zip(seeing, blind, strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert np.abs(seeing[1]).max() > 0.0
 
 
 def test_a_feature_that_reads_info_fails_the_contract():
