@@ -73,8 +73,8 @@ class Condition:
     def residual_env_kwargs(self, env_kwargs: dict[str, Any]) -> dict[str, Any]:
         """A residual environment's keywords under this condition: the plant keywords updated,
         the base's options updated (none for a run from scratch, which has no model), and no
-        base randomization: the condition fixes the base."""
-        out = {k: v for k, v in env_kwargs.items() if k != "base_randomization"}
+        base or plant randomization: the condition fixes both."""
+        out = {k: v for k, v in env_kwargs.items() if k not in ("base_randomization", "plant_randomization")}
         out.update(self.env_kwargs)
         if self.controller_kwargs and out.get("base") != "none":
             out["base_kwargs"] = {**out.get("base_kwargs", {}), **self.controller_kwargs}

@@ -22,7 +22,10 @@ ways of :mod:`baselines.residual_modes` (``.mode``). It is a ``gym.Env`` of its 
   :mod:`baselines.adaptation`) adapts from the measured motion at every control tick, under
   the residual as without it. ``base_randomization`` draws base options anew at every reset
   (domain randomization over the base's model error, from a generator seeded by
-  ``reset(seed=...)``). A base that fails (no constrained minimum, non-finite torques) ends
+  ``reset(seed=...)``); ``plant_randomization`` draws plant options anew at every reset and
+  rebuilds the plant with them (domain randomization over the plant itself, which no
+  controller's model knows: a payload, spring or motor errors, friction; the base is rebuilt
+  on the new plant, from the plant's description as ever). A base that fails (no constrained minimum, non-finite torques) ends
   the episode with ``truncated=True`` and the reason in ``info``.
 
 **The observation contract.** What the agent observes is the measured plant state (with the
@@ -45,7 +48,9 @@ base its declaration names). :class:`ZeroResidual` is the policy a ≡ 0 (the ba
 
 from __future__ import annotations
 
+import functools
 import math
+from collections.abc import Callable
 from typing import Any
 
 import gymnasium as gym
@@ -57,9 +62,9 @@ from baselines.registry import make_controller
 from baselines.residual_modes import ResidualMode, make_mode
 from lc_envs.constrained_minimum import ConstrainedMinimumError
 from lc_envs.registration import PLANTS, check_episode_steps, make_env
-from lc_envs.validation import as_scalar
+from lc_envs.validation import as_scalar, as_vector
 
-__all__ = ["RESIDUAL_DEFAULTS", "ResidualEnv", "ZeroResidual", "make_residual_env"]
+__all__ = ["RESIDUAL_DEFAULTS", "ResidualEnv", "ZeroResidual", "draw_plant_options", "make_residual_env"]
 
 #: the effort keys of a plant's info that a held action sums over its ticks (the peak: maximum)
 _SUMMED = ("torque_sq_integral", "motor_work_pos")
@@ -83,14 +88,23 @@ class ResidualEnv(gym.Env):
         base_state: also observe the base controller's internal dynamic state (η, η̇, q̄ of
             elastic-lc; s_d, σ, π̂ of friction-lc).
         mode_kwargs: options of a mode given by name (e.g. ``{"target_scale": 0.3}``).
+        plant_randomization: plant options drawn uniformly at each reset, name -> (low, high):
+            a scalar plant option of the plant (``mass_scale``, ``stiffness_scale``, ...), or
+            ``payload_mass`` [kg] and ``payload_offset`` ([[x, y, z] low, [x, y, z] high] m)
+            for a payload (:func:`draw_plant_options`); needs ``plant_factory``.
+        plant_factory: builds the plant with extra keywords (``plant_factory(**drawn)``); the
+            residual ids pass one.
     """
 
     def __init__(self, plant: gym.Env, base: Any, scale: float, mode: str | ResidualMode = "torque",
                  action_repeat: int = 1, base_kwargs: dict[str, Any] | None = None,
                  base_randomization: dict[str, Any] | None = None, base_state: bool = False,
-                 mode_kwargs: dict[str, Any] | None = None):
+                 mode_kwargs: dict[str, Any] | None = None, plant_randomization: dict[str, Any] | None = None,
+                 plant_factory: Callable[..., gym.Env] | None = None):
         self._plant_env = plant
         self.plant = plant.unwrapped.plant
+        self.plant_randomization = _check_plant_randomization(plant_randomization, self.plant, plant_factory)
+        self._plant_factory = plant_factory
         self.mode = make_mode(mode, **(mode_kwargs or {}))
         if isinstance(action_repeat, bool) or not isinstance(action_repeat, (int, np.integer)) or action_repeat < 1:
             raise ValueError(f"action_repeat must be an integer >= 1, got {action_repeat!r}")
@@ -105,6 +119,8 @@ class ResidualEnv(gym.Env):
             raise ValueError(f"base_state must be true or false, got {base_state!r}")
         if base_state and self.base is None:
             raise ValueError("base_state=True needs a base controller")
+        if self.plant_randomization and self.base is not None and self._base_name is None:
+            raise ValueError("plant_randomization rebuilds the base on each new plant: give the base by name")
         self.base_randomization = _check_randomization(base_randomization, self._base_kwargs)
         self._base_state = bool(base_state)
         self._rng = np.random.default_rng()
@@ -175,7 +191,19 @@ class ResidualEnv(gym.Env):
             raise ValueError("options['base_state'] needs a base controller")
         if seed is not None:
             self._rng = np.random.default_rng([seed, 0x5EED])
+        if self.plant_randomization:
+            plant_drawn = draw_plant_options(self.plant_randomization, self._rng)
+            self._plant_env.close()
+            self._plant_env = self._plant_factory(**plant_drawn)
+            self.plant = self._plant_env.unwrapped.plant
+            self.mode.bind(self, self.scale)
+            if self.base is not None and not self.base_randomization:
+                self.base = make_controller(self._base_name, self._plant_env, **self._base_kwargs)
+        if self.plant_randomization and seed is None:  # a new plant has no generator of its own yet: give it one
+            seed = int(self._rng.integers(2**63))
         obs, info = self._plant_env.reset(seed=seed, options=options or None)
+        if self.plant_randomization:
+            info = dict(info, plant_kwargs=plant_drawn)
         if self.base_randomization:
             drawn = {k: float(self._rng.uniform(lo, hi)) for k, (lo, hi) in self.base_randomization.items()}
             self.base = make_controller(self._base_name, self._plant_env, **{**self._base_kwargs, **drawn})
@@ -281,6 +309,53 @@ def _check_randomization(spec: dict[str, Any] | None, fixed: dict[str, Any]) -> 
     return out
 
 
+#: the randomization names that make a payload (the other names are scalar plant options)
+_PAYLOAD_NAMES = ("payload_mass", "payload_offset")
+
+
+def _check_plant_randomization(spec: dict[str, Any] | None, plant, factory) -> dict[str, tuple[Any, Any]]:
+    """``plant_randomization`` as name -> (low, high), or ValueError naming what is wrong."""
+    if spec is None:
+        return {}
+    if not isinstance(spec, dict):
+        raise ValueError(f"plant_randomization must be a dict of plant option -> [low, high], got {spec!r}")
+    if spec and factory is None:
+        raise ValueError("plant_randomization needs a plant_factory (the residual ids pass one)")
+    scalars = [name for name in plant.plant_options if name not in ("payload", "com_offset")]
+    out = {}
+    for name, bounds in spec.items():
+        if not isinstance(bounds, (list, tuple)) or len(bounds) != 2:
+            raise ValueError(f"plant_randomization[{name!r}] must be [low, high], got {bounds!r}")
+        if name == "payload_offset":
+            low = as_vector(bounds[0], 3, "plant_randomization['payload_offset'] low [m]", low=-2.0, high=2.0)
+            high = as_vector(bounds[1], 3, "plant_randomization['payload_offset'] high [m]", low=-2.0, high=2.0)
+            if np.any(high < low):
+                raise ValueError(f"plant_randomization['payload_offset']: high must be >= low, got {bounds!r}")
+        elif name == "payload_mass" or name in scalars:
+            low = as_scalar(bounds[0], f"plant_randomization[{name!r}] low", low=0.0)
+            high = as_scalar(bounds[1], f"plant_randomization[{name!r}] high", low=low)
+        else:
+            raise ValueError(f"plant_randomization: {name!r} is not a randomizable plant option of "
+                             f"{type(plant).__name__}; accepted: {', '.join([*scalars, *_PAYLOAD_NAMES])}")
+        out[name] = (low, high)
+    if "payload_offset" in out and "payload_mass" not in out:
+        raise ValueError("plant_randomization: payload_offset needs payload_mass")
+    return out
+
+
+def draw_plant_options(spec: dict[str, tuple[Any, Any]], rng: np.random.Generator) -> dict[str, Any]:
+    """Plant keywords drawn uniformly from a checked ``plant_randomization`` (``payload_mass`` and
+    ``payload_offset`` become one ``payload``)."""
+    out: dict[str, Any] = {}
+    for name, (low, high) in spec.items():
+        value = rng.uniform(low, high)
+        if name in _PAYLOAD_NAMES:
+            out.setdefault("payload", {})[name.split("_")[1]] = np.asarray(value).tolist()
+        else:
+            out[name] = float(value)
+    return out
+
+
 def _public_state(base: AnalyticController) -> list[np.ndarray]:
     # the controller's dynamic state (η, η̇, q̄; s_d, σ, π̂), without the solver and
     # difference memories (underscored: warm starts, previous-tick values, NaN before the first)
@@ -317,7 +392,7 @@ class ZeroResidual:
 
 #: ResidualEnv's keywords (every other keyword of a residual id goes to the plant)
 _RESIDUAL_KEYS = ("base", "scale", "mode", "action_repeat", "base_kwargs", "base_state", "base_randomization",
-                  "mode_kwargs")
+                  "mode_kwargs", "plant_randomization")
 #: the residual ids' defaults, sized for learning: 10 s episodes from seeded random starts,
 #: the agent acting every 10 control ticks (100 Hz): 1000 agent steps per episode
 RESIDUAL_DEFAULTS = {"episode_seconds": 10.0, "initial_state": "random", "action_repeat": 10}
@@ -329,8 +404,8 @@ def make_residual_env(plant_id: str, **kwargs: Any) -> ResidualEnv:
     Keywords: ``base`` (controller name, default the plant's ``residual_base``; ``"none"``
     for learning from scratch), ``scale`` [N m] (default the plant's ``residual_scale`` where
     the mode acts; without a base, the motor torque limit), ``mode``, ``mode_kwargs``,
-    ``action_repeat``, ``base_kwargs``, ``base_state``, ``base_randomization`` (see
-    :class:`ResidualEnv`); every other keyword goes to the plant (see its environment).
+    ``action_repeat``, ``base_kwargs``, ``base_state``, ``base_randomization``,
+    ``plant_randomization`` (see :class:`ResidualEnv`); every other keyword goes to the plant (see its environment).
     Defaults that differ from the plant's: :data:`RESIDUAL_DEFAULTS`.
     """
     declaration = PLANTS[plant_id]
@@ -346,6 +421,11 @@ def make_residual_env(plant_id: str, **kwargs: Any) -> ResidualEnv:
         scale = float(np.max(plant.torque_limit))
     else:
         scale = declaration.residual_scale[mode.acts_on]
-    env = ResidualEnv(plant, base, scale, mode=mode, **options)
+    randomized = sorted(set(options.get("plant_randomization") or ()) & {*kwargs, *(("payload_mass", "payload_offset")
+                                                                                   if "payload" in kwargs else ())})
+    if randomized:
+        raise ValueError(f"plant_randomization draws {', '.join(randomized)}, which the keywords also fix")
+    factory = functools.partial(make_env, plant_id, disable_env_checker=True, **kwargs)
+    env = ResidualEnv(plant, base, scale, mode=mode, plant_factory=factory, **options)
     check_episode_steps(declaration.residual_id, env.episode_steps, declaration.residual_max_episode_steps)
     return env

@@ -29,7 +29,10 @@ The shipped modes, for the ways a base can fall short:
   (:data:`PUSH_GATE`), with H_base the energy the base's own model assigns to the measured
   state. The force is there to restart and recover an arm that friction has slowed or
   stopped (a base whose energy loop works through the motion, its pumping torque ∝ v,
-  exerts nothing on an arm at rest); on the cycle it is gated off, and the base acts alone.
+  exerts nothing on an arm at rest); on the cycle it is gated off, and the base acts alone;
+- ``"push_target"``: ``"push"`` plus the target entry of ``"link_target"``: a restart where
+  friction stops the arm and a shift of the energy the base regulates where its model's
+  energy is not the plant's (a payload it does not know), which no push removes.
 
 Every mode sees what the residual environment's observation holds (the measured state, H_d)
 and what the base computes from it: never the plant's ``info`` (the observation contract of
@@ -49,11 +52,18 @@ from lc_envs.validation import as_scalar
 if TYPE_CHECKING:
     from baselines.residual import ResidualEnv
 
-__all__ = ["MODES", "PUSH_GATE", "Link", "LinkTarget", "Nullspace", "Push", "ResidualMode", "Torque", "make_mode",
-           "register_mode"]
+__all__ = ["MODES", "PUSH_GATE", "Link", "LinkTarget", "Nullspace", "Push", "PushTarget", "ResidualMode", "Torque",
+           "make_mode", "register_mode"]
 
 #: the energy deficits 1 − H_base/H_d where the push starts and reaches its full scale
 PUSH_GATE = (0.1, 0.3)
+
+
+def shifted_target(obs: np.ndarray, h_d_index: int, shift: float) -> np.ndarray:
+    """A copy of the observation with H_d → H_d (1 + shift): the target the base then regulates."""
+    obs = obs.copy()
+    obs[h_d_index] *= 1.0 + shift
+    return obs
 
 
 class ResidualMode(ABC):
@@ -180,9 +190,30 @@ class LinkTarget(Link):
         return self._n + 1
 
     def base_observation(self, action: np.ndarray, obs: np.ndarray) -> np.ndarray:
-        obs = obs.copy()
-        obs[self._h_d_index] *= 1.0 + self.target_scale * float(action[-1])
-        return obs
+        return shifted_target(obs, self._h_d_index, self.target_scale * float(action[-1]))
+
+
+class PushTarget(Push):
+    """``"push_target"``: the gated push (a[0]) and a relative shift of the base's energy
+    target (a[1]), as ``"link_target"``'s.
+
+    Args:
+        target_scale: the shift of H_d at |a[1]| = 1, relative (in (0, 1]).
+    """
+
+    name = "push_target"
+
+    def __init__(self, target_scale: float = 0.3):
+        self.target_scale = as_scalar(target_scale, "target_scale", low=0.0, high=1.0, low_inclusive=False)
+
+    def action_size(self) -> int:
+        return 2
+
+    def torque(self, action: np.ndarray, obs: np.ndarray) -> np.ndarray:
+        return super().torque(action[:1], obs)
+
+    def base_observation(self, action: np.ndarray, obs: np.ndarray) -> np.ndarray:
+        return shifted_target(obs, self._h_d_index, self.target_scale * float(action[-1]))
 
 
 #: mode name -> class
@@ -197,7 +228,7 @@ def register_mode(cls: type[ResidualMode]) -> type[ResidualMode]:
     return cls
 
 
-for _mode in (Torque, Nullspace, Link, LinkTarget, Push):
+for _mode in (Torque, Nullspace, Link, LinkTarget, Push, PushTarget):
     register_mode(_mode)
 
 

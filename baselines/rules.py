@@ -6,7 +6,8 @@ mode, on the environment's observation only (the measured state and what the bas
 from it with its own model: the observation contract), and has the interface of every policy
 (:class:`~baselines.protocol.Policy`).
 
-- ``push-sign-v`` (mode ``push``): a = sign(v), +1 at v = 0. The mode's gate turns the
+- ``push-sign-v`` (mode ``push``, and ``push_target`` with the target unshifted): a = sign(v),
+  +1 at v = 0. The mode's gate turns the
   force on only while the base's model measures an energy deficit of more than 10 %
   (:data:`~baselines.residual_modes.PUSH_GATE`); there the force along the nullspace
   direction pushes with the motion, which raises the energy at the rate |v| · scale. At rest
@@ -42,8 +43,8 @@ class ResidualRule(ABC):
 
     #: the name records and tables use
     name: ClassVar[str] = ""
-    #: the residual mode it acts in
-    mode: ClassVar[str] = ""
+    #: the residual modes it acts in
+    modes: ClassVar[tuple[str, ...]] = ()
 
     def __init__(self, env: gym.Env):
         self.check_env(env)
@@ -61,9 +62,9 @@ class ResidualRule(ABC):
         residual = env.unwrapped
         if not isinstance(residual, ResidualEnv):
             raise ValueError(f"{self.name} acts in a residual environment (a ResidualEnv), not in {env}")
-        if residual.mode.name != self.mode:
-            raise ValueError(f"{self.name} acts in mode {self.mode!r}, the residual environment's is "
-                             f"{residual.mode.name!r} (pass mode={self.mode!r})")
+        if residual.mode.name not in self.modes:
+            raise ValueError(f"{self.name} acts in mode {' or '.join(map(repr, self.modes))}, the residual environment's "
+                             f"is {residual.mode.name!r} (pass mode={self.modes[0]!r})")
 
     def reset(self, obs: np.ndarray) -> None:  # noqa: B027 (a rule without a state resets nothing)
         """Start an episode (the rules without a state have nothing to reset)."""
@@ -84,11 +85,12 @@ class SignPush(ResidualRule):
     """``push-sign-v``: a = sign(v), +1 at rest (module docstring)."""
 
     name = "push-sign-v"
-    mode = "push"
+    modes = ("push", "push_target")
 
     def act(self, obs: np.ndarray) -> np.ndarray:
-        v = float(obs[self._slices["v"].start])
-        return np.array([-1.0 if v < 0.0 else 1.0], dtype=np.float32)
+        action = np.zeros(self._size, dtype=np.float32)  # push_target: the target unshifted
+        action[0] = -1.0 if obs[self._slices["v"].start] < 0.0 else 1.0
+        return action
 
 
 class EnergyIntegral(ResidualRule):
@@ -96,7 +98,7 @@ class EnergyIntegral(ResidualRule):
     (module docstring)."""
 
     name = "link_target-integral"
-    mode = "link_target"
+    modes = ("link_target",)
 
     def __init__(self, env: gym.Env):
         super().__init__(env)

@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from lc_envs.plants import ELASTIC_ARM, FRICTION_ARM
+from lc_envs.plants import ARM, ELASTIC_ARM, ELASTIC_JOINT_ARM, FRICTION_ARM
 from lc_envs.registration import residual_id
 
 __all__ = ["ANALYTIC_DESIGNS", "ELASTIC_RESIDUAL_TRIED", "LEARNED_DESIGNS", "POLICIES", "POLICY_DIR", "RULE_DESIGNS",
@@ -114,6 +114,10 @@ RULE_DESIGNS: dict[str, tuple[tuple[str, str, str, dict[str, Any]], ...]] = {
                    {"base": "elastic-lc+adaptation", "mode": "link_target"}),),
     FRICTION_ARM: (("friction-lc+adaptation+push-sign-v", "push-sign-v", residual_id(FRICTION_ARM),
                     {"base": "friction-lc+adaptation", "mode": "push", "scale": 2.0}),),
+    ARM: (("friction-lc+adaptation+push-sign-v", "push-sign-v", residual_id(ARM),
+           {"base": "friction-lc+adaptation", "mode": "push"}),),
+    ELASTIC_JOINT_ARM: (("elastic-lc+adaptation+link_target-integral", "link_target-integral",
+                         residual_id(ELASTIC_JOINT_ARM), {"base": "elastic-lc+adaptation", "mode": "link_target"}),),
 }
 
 #: per arm, the analytic designs: (design, controller, options)
@@ -124,10 +128,15 @@ ANALYTIC_DESIGNS: dict[str, tuple[tuple[str, str, dict[str, Any]], ...]] = {
                   ("cascaded-full+adaptation", "cascaded+adaptation", {"feedforward": "full"})),
     FRICTION_ARM: (("friction-lc", "friction-lc", {}), ("rigid-lc", "rigid-lc", {}),
                    ("friction-lc+adaptation", "friction-lc+adaptation", {})),
+    ARM: (("friction-lc", "friction-lc", {}), ("friction-lc+adaptation", "friction-lc+adaptation", {})),
+    ELASTIC_JOINT_ARM: (("elastic-lc", "elastic-lc", {}), ("cascaded-none", "cascaded", {"feedforward": "none"}),
+                        ("elastic-lc+adaptation", "elastic-lc+adaptation", {})),
 }
 #: per arm, the learned designs: (design, shipped policy)
 LEARNED_DESIGNS: dict[str, tuple[tuple[str, str], ...]] = {
     ELASTIC_ARM: (),
     FRICTION_ARM: (("friction-lc+adaptation+residual", "friction-lc-residual"),
                    ("rigid-lc+residual", "rigid-lc-residual")),
+    ARM: (),
+    ELASTIC_JOINT_ARM: (),
 }

@@ -10,7 +10,7 @@ from baselines.conditions import conditions_for
 from eval.case import Case, Grid, Scenario, Sweep
 from eval.designs import ANALYTIC_DESIGNS, LEARNED_DESIGNS, POLICIES, POLICY_DIR, RULE_DESIGNS
 from eval.scenarios_papers import FRICTION_H_D
-from lc_envs.plants import ELASTIC_ARM, FRICTION_ARM
+from lc_envs.plants import ARM, ELASTIC_ARM, ELASTIC_JOINT_ARM, FRICTION_ARM
 
 _F, _E = FRICTION_ARM, ELASTIC_ARM
 
@@ -142,33 +142,47 @@ DESIGN_FIRST_SEED = 20_000
 _DESIGN_ENV = {"episode_seconds": 10.0, "initial_state": "random"}
 
 
-def _designs(name: str, env_id: str) -> Scenario:
+def _designs(name: str, env_id: str, robot: str | None = None, floquet: bool = True) -> Scenario:
+    plant = {} if robot is None else {"robot": robot}
     cases = []
     for condition in conditions_for(env_id):
         for design, controller, options in ANALYTIC_DESIGNS[env_id]:
             cases.append(Case(f"{design}@{condition.name}", env_id, controller,
-                              {**_DESIGN_ENV, **condition.env_kwargs}, {**options, **condition.controller_kwargs},
+                              {**_DESIGN_ENV, **plant, **condition.env_kwargs}, {**options, **condition.controller_kwargs},
                               group=design, design=design, condition=condition.name))
         for design, rule, rid, kwargs in RULE_DESIGNS[env_id]:
-            cases.append(Case(f"{design}@{condition.name}", rid, rule, condition.residual_env_kwargs(kwargs),
+            cases.append(Case(f"{design}@{condition.name}", rid, rule, condition.residual_env_kwargs({**kwargs, **plant}),
                               group=design, design=design, condition=condition.name))
         for design, policy in LEARNED_DESIGNS[env_id]:
             spec = POLICIES[policy]
             cases.append(Case(f"{design}@{condition.name}", spec.env_id, f"{spec.algo}+{spec.base}",
                               condition.residual_env_kwargs(spec.env_kwargs), policy_dir=str(POLICY_DIR / policy),
                               group=design, design=design, condition=condition.name))
-    arm = env_id.split("/")[1].split("-")[0]
+    arm = env_id.split("/")[1].split("-")[0] + ("" if robot is None else f" ({robot})")
     conditions = ", ".join(c.name for c in conditions_for(env_id))
     designs = ", ".join([d for d, *_ in ANALYTIC_DESIGNS[env_id]] + [d for d, *_ in RULE_DESIGNS[env_id]]
                         + [d for d, _ in LEARNED_DESIGNS[env_id]])
     return Scenario(name=name, description=(
         f"The designs compared on {arm}: {designs}, under {conditions}; 5 seeded random starts never used in "
         f"training, 10 s; the learned designs are the shipped eval/policies/ (benchmarks/train_designs.py)"),
-        cases=tuple(cases), episodes=5, first_seed=DESIGN_FIRST_SEED)
+        cases=tuple(cases), episodes=5, first_seed=DESIGN_FIRST_SEED, floquet=floquet)
 
 
 DESIGNS_ELASTIC = _designs("designs-elastic", _E)
 DESIGNS_FRICTION = _designs("designs-friction", _F)
+#: the catalogue robot of ``designs-robots``, in both variants
+DESIGNS_ROBOT = "panda"
+_ROBOT_PARTS = (_designs("designs-arm", ARM, DESIGNS_ROBOT, floquet=False),
+                _designs("designs-elastic-joint-arm", ELASTIC_JOINT_ARM, DESIGNS_ROBOT, floquet=False))
+#: without the Floquet phase: the return maps of 320 robot episodes would take the scenario past
+#: its 20 minutes on the 2-core machine (the multipliers of the papers' arms are in the others)
+DESIGNS_ROBOTS = Scenario(
+    name="designs-robots",
+    description=(f"The designs compared on the catalogue robot {DESIGNS_ROBOT} (needs the [robots] extra): "
+                 + "; ".join(part.description.split(";")[0].replace("The designs compared on ", "") for part in _ROBOT_PARTS)
+                 + "; 5 seeded random starts, 10 s, no Floquet phase"),
+    cases=tuple(case for part in _ROBOT_PARTS for case in part.cases), episodes=5, first_seed=DESIGN_FIRST_SEED,
+    floquet=False)
 
 # --- the quick default run -------------------------------------------------------------------
 

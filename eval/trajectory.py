@@ -67,12 +67,12 @@ def rollout(env, policy, seed: int | None, record_hz: float = 1000.0, progress=N
         progress: optional callable(steps_done) called every 1000 steps (progress bars).
         reset_options: passed to ``env.reset``.
     """
-    plant = env.unwrapped.plant
     policy.check_env(env)
-    every = max(1, int(round(1.0 / (record_hz * plant.control_dt))))
     start = time.perf_counter()
     obs, info = env.reset(seed=seed, options=reset_options)
     policy.reset(obs)
+    plant = env.unwrapped.plant  # after the reset: a residual environment may draw a new plant there
+    every = max(1, int(round(1.0 / (record_hz * plant.control_dt))))
     nullspace = plant.task.nullspace
     rows: dict[str, list] = {k: [] for k in SERIES}
     u_prev = np.zeros(plant.action_space.shape)

@@ -2,10 +2,11 @@
 
 The controllers never read MuJoCo's internals: they see the robot through this model, which
 Pinocchio parses from the same MJCF file as the plant (:meth:`RigidBodyModel.from_mjcf`), or
-from which the plant was generated (a URDF robot, :mod:`lc_envs.robots`). The inertial parameters are then
-copied from the compiled MuJoCo model, so plant parameter overrides reach both, and a
-controller can be handed a perturbed copy (:meth:`RigidBodyModel.perturbed`) to evaluate
-model mismatch while the plant stays nominal.
+from which the plant was generated (a URDF robot, :mod:`lc_envs.robots`). The inertial
+parameters are then copied from the compiled MuJoCo model: the plant's own model (for its
+``info`` and the metrics) carries the plant options, while a controller's comes from the
+plant's description, which has none (:attr:`lc_envs.base_env.LimitCycleEnv.nominal`), and
+can be perturbed further (:meth:`RigidBodyModel.perturbed`) to evaluate model mismatch.
 
 Conventions: joint-space quantities in SI units (rad, rad/s, N m); frame Jacobians are
 6 x n, linear part first, expressed in the world frame at the frame origin

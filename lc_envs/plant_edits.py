@@ -47,18 +47,17 @@ class Payload:
 
 
 def as_payload(value: Any, name: str = "payload") -> Payload | None:
-    """``{"mass": kg > 0 | "mass_ratio": > 0, "offset": [x, y, z] m}`` as a :class:`Payload`
-    (None stays None), or ValueError naming the fault."""
+    """``{"mass": kg >= 0 | "mass_ratio": >= 0, "offset": [x, y, z] m}`` as a :class:`Payload`
+    (None stays None; a massless payload changes nothing), or ValueError naming the fault."""
     if value is None or isinstance(value, Payload):
         return value
     if (not isinstance(value, dict) or set(value) - {"mass", "mass_ratio", "offset"}
             or len({"mass", "mass_ratio"} & set(value)) != 1):
-        raise ValueError(f"{name} must be a dict {{'mass': kg > 0 or 'mass_ratio': > 0 (of the last link's mass), "
+        raise ValueError(f"{name} must be a dict {{'mass': kg >= 0 or 'mass_ratio': >= 0 (of the last link's mass), "
                          f"'offset': [x, y, z] m}} (offset from the last link's centre of mass in its body frame, "
                          f"default 0), got {value!r}")
     key = "mass" if "mass" in value else "mass_ratio"
-    amount = as_scalar(value[key], f"{name}[{key!r}]" + (" [kg]" if key == "mass" else ""), low=0.0,
-                       low_inclusive=False)
+    amount = as_scalar(value[key], f"{name}[{key!r}]" + (" [kg]" if key == "mass" else ""), low=0.0)
     offset = as_vector(value.get("offset", [0.0, 0.0, 0.0]), 3, f"{name}['offset'] [m]", low=-2.0, high=2.0)
     return Payload(offset, **{key: amount})
 

@@ -56,7 +56,8 @@ class LimitCycleTask:
     """The submanifold, the energy function and the schedule of H_d.
 
     Args:
-        model: rigid-body model of the link side (the plant's nominal model).
+        model: rigid-body model of the link side (the plant's own for the environment's task,
+            a controller's for its view of it, :meth:`for_model`).
         constraint: x(q).
         potential: U(q) with ``value``, ``gradient``, ``hessian`` and ``for_model``.
         q_bar: the constrained minimum q̄ of U (checked: x(q̄) = 0).

@@ -8,15 +8,16 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-import lc_envs  # noqa: F401
+import lc_envs
+import lc_envs.registration
 from baselines.conditions import CONDITIONS, conditions_for, get_condition
 from baselines.learned import LearnedPolicy
-from eval.designs import ANALYTIC_DESIGNS, LEARNED_DESIGNS, POLICIES, POLICY_DIR
+from eval.designs import ANALYTIC_DESIGNS, LEARNED_DESIGNS, POLICIES, POLICY_DIR, RULE_DESIGNS
 from eval.records import read_episodes
 from eval.report import finish_run
 from eval.runner import RunOptions, case_env, make_policy, run_cases
 from eval.scenarios import Case, Scenario, get_scenario
-from lc_envs.plants import ELASTIC_ARM, FRICTION_ARM
+from lc_envs.plants import ARM, ELASTIC_ARM, ELASTIC_JOINT_ARM, FRICTION_ARM
 
 E, F = ELASTIC_ARM, FRICTION_ARM
 
@@ -40,15 +41,20 @@ def test_a_condition_fixes_a_residual_base_and_leaves_scratch_without_a_model():
     assert CONDITIONS["delay-3"].residual_env_kwargs({"base": "none"}) == {"base": "none", "action_delay": 3}
 
 
-@pytest.mark.parametrize("name", ["designs-elastic", "designs-friction"])
-def test_design_scenarios_cover_every_design_under_every_condition(name):
+@pytest.mark.parametrize(("name", "env_ids"), [("designs-elastic", (E,)), ("designs-friction", (F,)),
+                                               ("designs-robots", (ARM, ELASTIC_JOINT_ARM))])
+def test_design_scenarios_cover_every_design_under_every_condition(name, env_ids):
     scenario = get_scenario(name)
-    env_id = E if name.endswith("elastic") else F
-    pairs = {(c.design, c.condition) for c in scenario.cases}
-    designs = {c.design for c in scenario.cases}
-    assert pairs == {(d, c.name) for d in designs for c in conditions_for(env_id)}
-    assert {d for d, _ in LEARNED_DESIGNS[env_id]} | {d for d, *_ in ANALYTIC_DESIGNS[env_id]} <= designs
-    assert any(d.endswith("+adaptation") for d in designs)
+    for env_id in env_ids:
+        cases = [c for c in scenario.cases if lc_envs.registration.plant_id(c.env_id) == env_id]
+        pairs = {(c.design, c.condition) for c in cases}
+        designs = {c.design for c in cases}
+        assert pairs == {(d, c.name) for d in designs for c in conditions_for(env_id)}
+        assert ({d for d, _ in LEARNED_DESIGNS[env_id]} | {d for d, *_ in ANALYTIC_DESIGNS[env_id]}
+                | {d for d, *_ in RULE_DESIGNS[env_id]}) == designs
+        assert any(d.endswith("+adaptation") for d in designs) and RULE_DESIGNS[env_id]
+        # the plant-side conditions are among them: outside the adaptation's model class
+        assert any("payload" in c.env_kwargs for c in cases)
     assert scenario.episodes >= 5 and scenario.first_seed >= 20_000  # training and its evaluations use other seeds
     for case in scenario.cases:
         if case.policy_dir is not None:  # the shipped policy, under the condition's base and plant

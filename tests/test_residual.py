@@ -238,6 +238,37 @@ def test_base_randomization_is_seeded_and_rebuilds_the_base():
     assert np.all(env.unwrapped.base.gains.model_mass_scale == drawn[0])
 
 
+def test_plant_randomization_is_seeded_rebuilds_the_plant_and_never_the_bases_model():
+    env = gym.make("lc_envs/FrictionArmResidual-v0", base="friction-lc+adaptation", mode="link_target",
+                   plant_randomization={"payload_mass": [0.0, 1.0], "payload_offset": [[0, 0, -0.15], [0, 0, -0.05]],
+                                        "coulomb_friction": [0.2, 0.3]})
+    drawn = [env.reset(seed=s)[1]["plant_kwargs"] for s in (3, 4, 3)]
+    assert drawn[0] == drawn[2] != drawn[1]
+    residual = env.unwrapped
+    mass = drawn[2]["payload"]["mass"]
+    assert 0.0 <= mass <= 1.0 and -0.15 <= drawn[2]["payload"]["offset"][2] <= -0.05
+    nominal_hand = residual.plant.nominal.dynamics.link_masses[-1]
+    assert residual.plant.dynamics.link_masses[-1] == pytest.approx(nominal_hand + mass)
+    np.testing.assert_array_equal(residual.plant.coulomb_friction, drawn[2]["coulomb_friction"])
+    assert residual.base.model.link_masses[-1] == nominal_hand  # the base knows the description only
+    first = [env.reset(seed=9)[0], env.reset()[0]]  # a reset without a seed continues the seeded stream
+    again = [env.reset(seed=9)[0], env.reset()[0]]
+    np.testing.assert_array_equal(first[1], again[1])
+
+
+@pytest.mark.parametrize(("spec", "kwargs", "match"), [
+    ({"stiffness_scale": [0.9, 1.0]}, {}, "'stiffness_scale' is not a randomizable plant option of FrictionArmEnv"),
+    ({"payload_offset": [[0, 0, 0], [0, 0, 0.1]]}, {}, "payload_offset needs payload_mass"),
+    ({"payload_mass": [1.0, 0.5]}, {}, "high"),
+    ({"payload_mass": 1.0}, {}, r"must be \[low, high\]"),
+    ({"payload_mass": [0.0, 1.0]}, {"payload": {"mass": 1.0}}, "which the keywords also fix"),
+    ({"mass_scale": [0.9, 1.1]}, {"mass_scale": 1.2}, "which the keywords also fix"),
+])
+def test_bad_plant_randomization_names_the_fault(spec, kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        gym.make("lc_envs/FrictionArmResidual-v0", plant_randomization=spec, **kwargs)
+
+
 def test_no_base_commands_the_torques():
     env = gym.make("lc_envs/FrictionArmResidual-v0", base="none")
     env.reset(seed=0)

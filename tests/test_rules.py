@@ -72,7 +72,7 @@ def test_energy_integral_removes_the_bases_steady_deficit():
 def test_rules_are_policies_by_name_and_refuse_another_mode():
     env = gym.make("lc_envs/FrictionArmResidual-v0", mode="nullspace")
     assert set(RULES) <= set(policy_names())
-    with pytest.raises(ValueError, match="acts in mode 'push'"):
+    with pytest.raises(ValueError, match="acts in mode 'push' or 'push_target'"):
         make_policy("push-sign-v", env)
     with pytest.raises(ValueError, match="takes no options"):
         make_policy("push-sign-v", env, gain=2.0)

@@ -87,11 +87,12 @@ class OrbitEvalCallback(BaseCallback):
         self._last = self.num_timesteps
         if self._env is None:
             self._env = self.make_env()
-        env, task = self._env, self._env.unwrapped.plant.task
+        env = self._env
         policy = SB3Policy(self.model, self.normalizer)
         rows = []
         for k in range(self.n_episodes):
             traj = rollout(env, policy, EVAL_SEED_OFFSET + k)
+            task = env.unwrapped.plant.task  # the episode's plant (a plant_randomization draws one per episode)
             m = episode_metrics(traj, {float(h): task.reference_orbit(h) for _, h in traj.schedule})
             rows.append((traj.total_reward, m["energy_rmse"], np.nan if m["orbit_error"] is None else m["orbit_error"]))
         reward, energy, orbit = (float(np.nanmean(c)) for c in zip(*rows, strict=True))
