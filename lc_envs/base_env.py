@@ -235,7 +235,12 @@ class LimitCycleEnv(MujocoEnv):
         self._torque_low = -limit
         model.vis.global_.offwidth = max(model.vis.global_.offwidth, self.width)
         model.vis.global_.offheight = max(model.vis.global_.offheight, self.height)
-        return model, mujoco.MjData(model)
+        data = mujoco.MjData(model)
+        # the compiler's constants from the edited inertias: a body MuJoCo finds "simple" (one
+        # hinge, aligned diagonal inertia: the elastic arms' rotors) takes its joint-space inertia
+        # from dof_M0, which an edit of body_inertia alone leaves at the compiled value
+        mujoco.mj_setConst(model, data)
+        return model, data
 
     def _apply_plant_edits(self, model: mujoco.MjModel) -> None:
         """The centres of mass moved (``com_offset``), then the payload fixed to the last link."""

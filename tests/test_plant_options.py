@@ -13,6 +13,7 @@ from __future__ import annotations
 import os
 
 import gymnasium as gym
+import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -20,6 +21,7 @@ import pytest
 import lc_envs  # noqa: F401
 from baselines import make_controller
 from baselines.conditions import CONDITIONS, conditions_for
+from lc_envs.mujoco_compat import full_inertia
 from lc_envs.plant_edits import as_com_offset, as_payload
 from lc_envs.plants import ARM, ELASTIC_ARM, ELASTIC_JOINT_ARM, FRICTION_ARM, SHIPPED_PLANTS
 
@@ -39,6 +41,7 @@ OPTIONS = [
     (ELASTIC_ARM, {}, "stiffness", 300.0),
     (ELASTIC_ARM, {}, "stiffness_scale", 0.9),
     (ELASTIC_ARM, {}, "motor_inertia_scale", 1.2),
+    (ELASTIC_ARM, {}, "motor_inertia", 0.8),
     (ELASTIC_ARM, {}, "link_coulomb_friction", 0.2),
     (ARM, ROBOT, "mass_scale", 1.3),
     (ARM, ROBOT, "payload", PAYLOAD),
@@ -96,6 +99,23 @@ def test_no_plant_option_reaches_a_controller(env_id, base, option, value):
             np.testing.assert_array_equal(ctrl.eta_d, nominal.eta_d)
         # the same task on both sides: the description's H_d, and on Arm-v0 its k_n
         assert plant.task.schedule(0.0) == nominal.task.schedule(0.0)
+
+
+@pytest.mark.parametrize(("env_id", "base", "option", "value"), OPTIONS, ids=[f"{e.split('/')[1]}-{o}" for e, _, o, _ in
+                                                                               OPTIONS])
+def test_every_plant_option_reaches_the_simulation(env_id, base, option, value):
+    """MuJoCo's joint-space inertia is the plant's own model's (links) and its stated motor
+    inertia (rotors): an edit the simulator did not take (a compiled constant left stale) fails."""
+    plant = gym.make(env_id, **base, **{option: value}).unwrapped
+    data = mujoco.MjData(plant.model)
+    q, _ = _probe(plant)
+    data.qpos[plant.link_qpos] = q
+    mujoco.mj_forward(plant.model, data)
+    full = full_inertia(plant.model, data)
+    dofs = plant.link_dofs
+    np.testing.assert_allclose(full[np.ix_(dofs, dofs)], plant.dynamics.mass_matrix(q), rtol=1e-9, atol=1e-12)
+    if hasattr(plant, "rotor_dofs"):
+        np.testing.assert_allclose(np.diag(full)[plant.rotor_dofs], plant.motor_inertia, rtol=1e-12)
 
 
 @pytest.mark.parametrize(("env_id", "base", "option", "value"), [OPTIONS[1], OPTIONS[7], OPTIONS[12]],
