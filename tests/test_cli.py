@@ -72,3 +72,29 @@ def test_lc_train_help_and_errors(tmp_path):
     proc = _run("train.cli", "--env", "lc_envs/FrictionArm-v0", "--timesteps", "10", "--out", str(tmp_path),
                 "--env-kwargs", '{"scale": -1}')
     assert proc.returncode == 2 and "scale" in proc.stderr
+
+
+
+def test_plant_side_conditions_and_rules_run_through_lc_eval_and_lc_train(tmp_path):
+    """A plant-side condition by name and by keyword, a rule by name, and lc-train under a
+    condition (in this process: the subprocess runs are the tests above)."""
+    from eval.cli import main as lc_eval
+    from train.cli import main as lc_train
+
+    out = tmp_path / "payload"
+    assert lc_eval(["--env", "lc_envs/FrictionArmResidual-v0", "--controller", "push-sign-v", "--controller",
+                    "zero-residual", "--condition", "payload-0.5kg", "--episodes", "1", "--no-floquet", "--no-plots",
+                    "--env-kwargs", '{"episode_seconds": 0.3, "mode": "push"}', "--out", str(out), "--quiet"]) == 0
+    records = [json.loads(line) for line in (out / "episodes.jsonl").read_text().splitlines()]
+    assert {r["case"] for r in records} == {"push-sign-v", "zero-residual"}
+    assert all(r["condition"] == "payload-0.5kg" and r["env_kwargs"]["payload"]["mass"] == 0.5 for r in records)
+    assert lc_eval(["--env", "lc_envs/ElasticArm-v0", "--controller", "elastic-lc", "--episodes", "1", "--no-floquet",
+                    "--no-plots", "--env-kwargs", '{"episode_seconds": 0.2, "stiffness_scale": 0.9}',
+                    "--out", str(tmp_path / "kwargs"), "--quiet"]) == 0
+    run, hyperparams = tmp_path / "train", tmp_path / "hp.json"
+    hyperparams.write_text('{"learning_starts": 20, "eval_freq": 1000}')
+    assert lc_train(["--env", "lc_envs/ElasticArmResidual-v0", "--algo", "td3", "--timesteps", "40", "--seed", "0",
+                     "--condition", "link-friction", "--out", str(run), "--env-kwargs", '{"episode_seconds": 0.1}',
+                     "--hyperparams", str(hyperparams), "--quiet"]) == 0
+    config = json.loads((run / "config.json").read_text())
+    assert config["env_kwargs"]["link_coulomb_friction"] == 0.2
