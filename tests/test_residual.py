@@ -30,7 +30,7 @@ def _states(env, policy_action, steps):
 
 
 @pytest.mark.parametrize("rid", RESIDUAL_IDS)
-@pytest.mark.parametrize("mode", ["torque", "nullspace", "link", "link_target", "push"])
+@pytest.mark.parametrize("mode", ["torque", "nullspace", "link", "link_target", "push", "push_target"])
 def test_zero_residual_reproduces_the_base_bit_for_bit(rid, mode):
     plant_id = rid.replace("Residual-v0", "-v0")
     residual = gym.make(rid, mode=mode, action_repeat=1)
@@ -181,6 +181,23 @@ def test_action_repeat_holds_the_action_and_changes_nothing_else(mode):
             obs_held, *_ = held.step(a)
         obs_repeated, *_ = repeated.step(a)
         assert np.array_equal(obs_held, obs_repeated)
+
+
+def test_push_target_is_the_push_and_the_target_shift_together():
+    """push_target's torque is push's at a[0]; its base observation is link_target's shift at a[1]."""
+    combined = gym.make("lc_envs/FrictionArmResidual-v0", mode="push_target").unwrapped
+    push = gym.make("lc_envs/FrictionArmResidual-v0", mode="push").unwrapped
+    target = gym.make("lc_envs/FrictionArmResidual-v0", mode="link_target").unwrapped
+    obs, _ = combined.reset(seed=2)
+    push.reset(seed=2)
+    target.reset(seed=2)
+    plant_obs = combined._obs.copy()
+    plant_obs[combined.plant.obs_slices["H_d"]] = 10.0  # a deficit the gate lets through
+    a = np.array([0.7, -0.4])
+    np.testing.assert_array_equal(combined.mode.torque(a, plant_obs), push.mode.torque(a[:1], plant_obs))
+    assert np.abs(combined.mode.torque(a, plant_obs)).max() > 0.0
+    np.testing.assert_array_equal(combined.mode.base_observation(a, plant_obs),
+                                  target.mode.base_observation(np.r_[np.zeros(6), a[1]], plant_obs))
 
 
 def test_push_acts_only_below_the_cycle_as_the_base_measures_it():
