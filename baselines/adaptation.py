@@ -63,6 +63,19 @@ drives (docs/design-choices.md has the sizes, docs/designs.md both runs). The ap
 scales are bounded to :data:`SCALE_BOUNDS`, π̂ ≤ 0. At rest the balance says nothing (no
 motion, no work), and the estimate stays where it is.
 
+**What the class cannot represent** (measured in docs/designs.md). A density scale per link
+holds a uniform mass error, or one per link, exactly; it does not hold a payload off a link's
+centre of mass (its mass, first moment and inertia change out of proportion) nor a centre of
+mass that moved. Under a 0.5 kg tool beyond FrictionArm's hand the estimate runs into
+:data:`SCALE_BOUNDS` (hand × 2, forearm × 0.5) or moves the model where friction then stops the
+arm, up to 1.8× the energy error of the unadapted law; nothing here tests whether the class
+explains the balance. On an elastic-joint arm the drive torque is the spring torque computed
+with the controller's K: the balance identifies the links' parameters in units of the spring
+stiffness (θ φ / K), so a stiffness error is indistinguishable from a common scale of the
+links (springs 10 % soft: θ̂ = 1/0.9 on every link), which makes the gravity compensation
+consistent and the regulated energy the plant's × K_true/K_model. Motor inertia is not in the
+balance at all.
+
 Friction estimated here only separates the balance; friction *compensation* stays with the
 controller's own law (Paper F's π̂ in ``friction-lc``), whose Lyapunov argument holds for the
 model it is given.
