@@ -229,3 +229,29 @@ def test_bad_com_offset_names_the_argument():
     with pytest.raises(ValueError, match="com_offset must be"):
         gym.make(ELASTIC_ARM, com_offset=[0.0, 0.0, 5.0])
     np.testing.assert_array_equal(as_com_offset([0.1, 0.0, 0.0], 3)[:2], np.zeros((2, 3)))
+
+
+def test_a_copied_plant_with_plant_options_continues_like_the_original():
+    """Pickle and deepcopy keep the plant's edits and its description (the controllers' model)."""
+    import copy
+    import pickle
+
+    env = gym.make(ELASTIC_ARM, payload=PAYLOAD, stiffness_scale=0.9, initial_state="random")
+    ctrl = make_controller("elastic-lc", env)
+    obs, _ = env.reset(seed=4)
+    ctrl.reset(obs)
+    for _ in range(20):
+        obs, *_ = env.step(ctrl.act(obs))
+    twins = [(copy.deepcopy(env), copy.deepcopy(ctrl)), pickle.loads(pickle.dumps((env, ctrl)))]
+    at_copy = obs.copy()
+    reference = []
+    for _ in range(30):
+        obs, *_ = env.step(ctrl.act(obs))
+        reference.append(obs)
+    for twin_env, twin_ctrl in twins:
+        assert twin_env.unwrapped.plant_kwargs == env.unwrapped.plant_kwargs
+        twin_obs = at_copy
+        for expected in reference:
+            twin_obs, *_ = twin_env.step(twin_ctrl.act(twin_obs))
+            np.testing.assert_array_equal(twin_obs, expected)
+        np.testing.assert_array_equal(twin_ctrl.K, env.unwrapped.nominal.stiffness)
