@@ -137,6 +137,8 @@ def case_floquet(case: Case, seed: int) -> dict[str, Any]:
     settle = min(plant.config.episode_seconds, FLOQUET_SETTLE_SECONDS)
     if h_d <= 0.0:
         return _no_rate("H_d = 0: an equilibrium, no cycle")
+    if case.env_kwargs.get("plant_randomization"):
+        return _no_rate("plant_randomization draws a new plant at every reset: a return map needs one plant")
     kwargs = {**case.env_kwargs, "H_d": h_d, "pushes": None, "obs_noise": 0.0, "episode_seconds": settle + 1e4}
     env = make_env(case.env_id, **kwargs)
     try:

@@ -161,3 +161,16 @@ def test_an_adapting_design_gets_no_multiplier_but_the_reason():
                                  contraction=False)
     assert result is not None and not result.check["passed"]
     assert "not differentiable" in result.check["reason"] or "disagrees" in result.check["reason"]
+
+
+def test_a_plant_randomized_case_gets_no_multiplier_but_the_reason():
+    """A residual environment that draws a new plant at every reset has no one return map: the
+    case's estimate is null with the reason, and its rollouts still run."""
+    from eval.case import Case
+    from eval.runner import case_floquet
+
+    case = Case("randomized", "lc_envs/FrictionArmResidual-v0", "push-sign-v",
+                {"mode": "push", "episode_seconds": 0.2, "plant_randomization": {"payload_mass": [0.0, 0.5]}})
+    result = case_floquet(case, 0)
+    assert result["floquet_max"] is None and result["contraction_rate"] is None
+    assert "plant_randomization" in result["floquet_check"]["reason"]
