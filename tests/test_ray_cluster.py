@@ -1,16 +1,24 @@
 """lc-eval on a real local Ray cluster, as a user's cluster is used: ``ray start --head``, then
 ``lc-eval --backend ray --ray-address``. The records equal those of a serial run, a worker
 killed in the middle of a run costs nothing, and an address where no cluster answers is a
-clear error at once."""
+clear error at once.
+
+The cluster is the test's own: ``ray start --block`` in a session of its own, on the loopback
+address; its processes are the members of that session, and only they are ever signalled
+(never ``ray stop``, which stops every Ray cluster of the machine)."""
 
 from __future__ import annotations
 
+import contextlib
 import json
+import os
 import shutil
+import signal
 import socket
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -28,15 +36,43 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
+def _members(session: int) -> list[int]:
+    """Pids of the processes of a session (the cluster's: its head and everything it started)."""
+    pids = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                if os.getsid(int(entry)) == session:
+                    pids.append(int(entry))
+            except (ProcessLookupError, PermissionError):
+                pass
+    return pids
+
+
 @pytest.fixture(scope="module")
 def cluster():
     port = _free_port()
-    subprocess.run(["ray", "start", "--head", f"--port={port}", "--num-cpus=2", "--disable-usage-stats",
-                    "--include-dashboard=false"], check=True, capture_output=True, timeout=180)
+    head = subprocess.Popen(["ray", "start", "--head", "--block", f"--port={port}", "--node-ip-address=127.0.0.1",
+                             "--num-cpus=2", "--disable-usage-stats", "--include-dashboard=false"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    session = os.getsid(head.pid)
+    address = f"127.0.0.1:{port}"
     try:
-        yield f"127.0.0.1:{port}"
+        deadline = time.monotonic() + 180
+        while subprocess.run(["ray", "status", f"--address={address}"], capture_output=True).returncode != 0:
+            assert head.poll() is None and time.monotonic() < deadline, "the test's Ray cluster did not start"
+            time.sleep(1.0)
+        yield address, session
     finally:
-        subprocess.run(["ray", "stop", "--force"], capture_output=True, timeout=180)
+        with contextlib.suppress(ProcessLookupError):  # the head's group, as the head's own shutdown
+            os.killpg(session, signal.SIGTERM)
+        try:
+            head.wait(timeout=60)
+        except subprocess.TimeoutExpired:
+            pass
+        for pid in _members(session):  # what outlived the head's own shutdown
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, signal.SIGKILL)
 
 
 def _lc_eval(*args: str, **kwargs) -> subprocess.Popen:
@@ -52,25 +88,30 @@ def _records(out) -> dict:
     return {k: r["metrics"] for k, r in zip(keys, records, strict=True)}
 
 
-def _ray_workers() -> list[int]:
-    """Pids of the cluster's worker processes running an episode (Ray names them after the task:
-    the runner's remote function is a lambda)."""
-    out = subprocess.run(["ps", "-eo", "pid=,args="], capture_output=True, text=True).stdout
-    return [int(line.split()[0]) for line in out.splitlines() if "ray::<lambda>" in line]
+def _ray_workers(session: int) -> list[int]:
+    """Pids of the test cluster's worker processes running an episode (Ray names them after the
+    task: the runner's remote function is a lambda), among the cluster's own processes."""
+    workers = []
+    for pid in _members(session):
+        with contextlib.suppress(OSError):
+            if b"ray::<lambda>" in Path(f"/proc/{pid}/cmdline").read_bytes():
+                workers.append(pid)
+    return workers
 
 
 def test_a_cluster_run_equals_a_serial_run_and_survives_a_killed_worker(cluster, tmp_path):
+    address, session = cluster
     env = '{"episode_seconds": 3.0}'
     serial = _lc_eval(*CASE, "--env-kwargs", env, "--out", str(tmp_path / "serial"))
-    run = _lc_eval(*CASE, "--env-kwargs", env, "--backend", "ray", "--ray-address", cluster,
+    run = _lc_eval(*CASE, "--env-kwargs", env, "--backend", "ray", "--ray-address", address,
                    "--out", str(tmp_path / "ray"))
     killed = None
     deadline = time.monotonic() + 120
     while killed is None and time.monotonic() < deadline and run.poll() is None:
-        workers = _ray_workers()
+        workers = _ray_workers(session)
         if workers:
             killed = workers[0]
-            subprocess.run(["kill", "-9", str(killed)])
+            os.kill(killed, signal.SIGKILL)
         time.sleep(0.2)
     assert run.wait(timeout=600) == 0, run.stderr.read()
     assert serial.wait(timeout=600) == 0, serial.stderr.read()
