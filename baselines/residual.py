@@ -199,8 +199,8 @@ class ResidualEnv(gym.Env):
             self.mode.bind(self, self.scale)
             if self.base is not None and not self.base_randomization:
                 self.base = make_controller(self._base_name, self._plant_env, **self._base_kwargs)
-        if self.plant_randomization and seed is None:  # a new plant has no generator of its own yet: give it one
-            seed = int(self._rng.integers(2**63))
+            if seed is None:  # a new plant has no generator of its own yet: give it one
+                seed = int(self._rng.integers(2**63))
         obs, info = self._plant_env.reset(seed=seed, options=options or None)
         if self.plant_randomization:
             info = dict(info, plant_kwargs=plant_drawn)
