@@ -4,8 +4,9 @@ killed in the middle of a run costs nothing, and an address where no cluster ans
 clear error at once.
 
 The cluster is the test's own: ``ray start --block`` in a session of its own, on the loopback
-address; its processes are the members of that session, and only they are ever signalled
-(never ``ray stop``, which stops every Ray cluster of the machine)."""
+address, with a temporary directory of its own; its processes are the members of that
+session, and only they are ever signalled (never ``ray stop``, which stops every Ray cluster
+of the machine)."""
 
 from __future__ import annotations
 
@@ -50,10 +51,14 @@ def _members(session: int) -> list[int]:
 
 
 @pytest.fixture(scope="module")
-def cluster():
+def cluster(tmp_path_factory):
     port = _free_port()
+    # a temporary directory of its own: the cluster's sessions and its address file
+    # (ray_current_cluster, which a later ray.init() without an address would follow) stay there
+    temp_dir = tmp_path_factory.mktemp("ray")
     head = subprocess.Popen(["ray", "start", "--head", "--block", f"--port={port}", "--node-ip-address=127.0.0.1",
-                             "--num-cpus=2", "--disable-usage-stats", "--include-dashboard=false"],
+                             f"--temp-dir={temp_dir}", "--num-cpus=2", "--disable-usage-stats",
+                             "--include-dashboard=false"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     session = os.getsid(head.pid)
     address = f"127.0.0.1:{port}"
