@@ -56,26 +56,28 @@ def cluster(tmp_path_factory):
     # a temporary directory of its own: the cluster's sessions and its address file
     # (ray_current_cluster, which a later ray.init() without an address would follow) stay there
     temp_dir = tmp_path_factory.mktemp("ray")
-    head = subprocess.Popen(["ray", "start", "--head", "--block", f"--port={port}", "--node-ip-address=127.0.0.1",
-                             f"--temp-dir={temp_dir}", "--num-cpus=2", "--disable-usage-stats",
-                             "--include-dashboard=false"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    log = temp_dir / "head.log"
+    with log.open("wb") as out:
+        head = subprocess.Popen(["ray", "start", "--head", "--block", f"--port={port}", "--node-ip-address=127.0.0.1",
+                                 f"--temp-dir={temp_dir}", "--num-cpus=2", "--disable-usage-stats",
+                                 "--include-dashboard=false"],
+                                stdout=out, stderr=subprocess.STDOUT, start_new_session=True)
     session = os.getsid(head.pid)
     address = f"127.0.0.1:{port}"
     try:
         deadline = time.monotonic() + 180
-        while subprocess.run(["ray", "status", f"--address={address}"], capture_output=True).returncode != 0:
+        while b"Ray runtime started" not in log.read_bytes():  # what ray start prints once the cluster is up
             assert head.poll() is None and time.monotonic() < deadline, "the test's Ray cluster did not start"
-            time.sleep(1.0)
+            time.sleep(0.2)
         yield address, session
     finally:
         with contextlib.suppress(ProcessLookupError):  # the head's group, as the head's own shutdown
             os.killpg(session, signal.SIGTERM)
         try:
-            head.wait(timeout=60)
+            head.wait(timeout=5)
         except subprocess.TimeoutExpired:
             pass
-        for pid in _members(session):  # what outlived the head's own shutdown
+        for pid in _members(session):  # what outlives a short grace: the cluster is the test's alone
             with contextlib.suppress(ProcessLookupError):
                 os.kill(pid, signal.SIGKILL)
 
