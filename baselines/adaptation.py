@@ -6,20 +6,23 @@ controller measures: the sensed joint state and its own commands. Nothing of the
 energy or parameters enters.
 
 **Parameters.** One scale θ_i per link of the controller's prior model (its mass, first
-moment and rotational inertia together: a change of the link's density), so that the link
-energy is linear in θ:
+moment and rotational inertia together: a change of the link's density) and, with
+``payload_std`` > 0, a payload ψ on the last link: the ten dynamic parameters (Pinocchio's
+order: m, m c, the inertia at the link frame's origin) added to that link's, which hold any
+rigid body fixed to it (a tool, a centre of mass moved). The energy is linear in both:
 
-    E(q, q̇; θ) = Σ_i θ_i E_i(q, q̇),      E_i = T_i + U_g,i  (link i's kinetic and
-                                                           gravitational energy, prior model),
+    E(q, q̇; θ, ψ) = Σ_i θ_i E_i(q, q̇) + Y_n(q, q̇) ψ,     E_i = T_i + U_g,i  (link i's kinetic and
+                                                        gravitational energy, prior model),
 
-with E_i from Pinocchio's kinetic- and potential-energy regressors contracted with the prior
-model's dynamic parameters. On the rigid-joint arms the plant's joint friction joins as
-nuisance parameters π = (π_v, π_c) ≤ 0 (τ_f = π_v ∘ q̇ + π_c ∘ sgn q̇, Paper F's convention).
+with Y_n the last link's row of Pinocchio's kinetic- and potential-energy regressors and E_i
+those regressors contracted with the prior model's dynamic parameters. On the rigid-joint
+arms the plant's joint friction joins as nuisance parameters π = (π_v, π_c)
+(τ_f = π_v ∘ q̇ + π_c ∘ sgn q̇, Paper F's convention).
 
 **Energy balance** (no accelerations needed). For a weight w(t) that rises linearly from 0
 to 1 over a boundary block A, stays 1, and falls to 0 over a block B,
 
-    Σ_i θ_i (Ē_i,B − Ē_i,A) − π_vᵀ ∫ w q̇∘q̇ dt − π_cᵀ ∫ w |q̇| dt = ∫ w q̇ᵀ τ_link dt,
+    Σ_i θ_i (Ē_i,B − Ē_i,A) + (Ȳ_n,B − Ȳ_n,A) ψ − π_vᵀ ∫ w q̇∘q̇ dt − π_cᵀ ∫ w |q̇| dt = ∫ w q̇ᵀ τ_link dt,
 
 with Ē the mean over a block (integrate ẇ E by parts). Averaging the energy over a block of
 ``adaptation_blend`` instead of reading it at one sample divides the measurement noise of
@@ -37,39 +40,61 @@ to 1), one every ``adaptation_window``. τ_link is the torque the drive applies 
   is the largest term of the balance on a nominal model otherwise: docs/design-choices.md).
   The energies' block means are Simpson's too.
 
-**Estimate.** Each window adds a row r [θ; π] = b. The estimate is the posterior mean under a
+**Estimate.** Each window adds a row r [θ; ψ; π] = b. The estimate is the posterior mean under a
 Gaussian prior, from the accumulated sums Σ rrᵀ, Σ rb, Σ b²:
 
-    [θ̂; π̂] = argmin Σ_k (r_k [θ; π] − b_k)² / σ_b² + (θ − 1)ᵀ Σ_θ⁻¹ (θ − 1) + ‖π‖² / σ_π².
+    [θ̂; ψ̂; π̂] = argmin Σ_k (r_k [θ; ψ; π] − b_k)² / σ_b² + (θ − 1)ᵀ Σ_θ⁻¹ (θ − 1) + ψᵀ Σ_ψ⁻¹ ψ + ‖π‖² / σ_π².
 
 The prior is the controller's model: θ = s 1 + δ, a common scale s of standard deviation
 σ = ``adaptation_prior`` and independent link deviations δ_i of the same deviation
-(Σ_θ = σ² (11ᵀ + I)), and no friction (σ_π = 1 N m s/rad, N m). σ_b² is the mean square
+(Σ_θ = σ² (11ᵀ + I)); no payload, with a mass of deviation σ_m = ``payload_std`` × the last
+link's mass, first moments σ_m ℓ and inertias σ_m ℓ² (ℓ = ``payload_reach``; Σ_ψ diagonal);
+no friction (σ_π = 1 N m s/rad, N m), which is not constrained in sign: it only separates
+the balance, and along a cycle its columns are nearly collinear (every joint's q̇² ∝ the
+same speed), so its values are combinations, not the joints' friction. σ_b² is the mean square
 residual of all windows at the last estimate, never below ``adaptation_noise``²: measured
 from the data, so that noisy measurements weigh less against the prior.
 
 **What moves the model: the directions the cycle determines.** A limit cycle is a 1-D
 motion: the rows span only the combinations of link energies that vary along it (on
 FrictionArm the free joint and the joints coupled to it; a link that does not move relative
-to gravity along the orbit is not seen), and under noise some of those only poorly. The
-model takes θ̂ only along the eigen-directions of θ's posterior covariance whose standard
-deviation is below ``adaptation_threshold``; along the others it keeps the prior. What
+to gravity along the orbit is not seen; on a planar arm a payload's inertia about the axes
+the arm does not turn about), and under noise some of those only poorly. The candidate
+model takes the estimate only along the eigen-directions of the model parameters' posterior
+covariance (ψ in units of its prior deviation relative to σ, so that one threshold serves
+both) whose standard deviation is below ``adaptation_threshold``; along the others it keeps
+the prior. What
 error matters differs by arm: on ElasticArm the regulated energy holds the gravitational
 potential, so a small link-scale error costs more energy and constraint error than
 measurement noise does (threshold 0.002: under ``obs-noise`` nothing qualifies within an
 episode); on FrictionArm Paper F's potential holds no mass, and the threshold 0.03 lets the
 model move within the first seconds, before friction can stop an arm that the wrong model
-drives (docs/design-choices.md has the sizes, docs/designs.md both runs). The applied
-scales are bounded to :data:`SCALE_BOUNDS`, π̂ ≤ 0. At rest the balance says nothing (no
-motion, no work), and the estimate stays where it is.
+drives (docs/design-choices.md has the sizes, docs/designs.md both runs). The candidate's
+scales are bounded to :data:`SCALE_BOUNDS`; its payload is halved until the last link is a
+rigid body (:func:`physically_consistent`) of a mass within SCALE_BOUNDS of the prior's. At
+rest the balance says nothing (no motion, no work), and the estimate stays where it is.
 
-**What the class cannot represent** (measured in docs/designs.md). A density scale per link
-holds a uniform mass error, or one per link, exactly; it does not hold a payload off a link's
-centre of mass (its mass, first moment and inertia change out of proportion) nor a centre of
-mass that moved. Under a 0.5 kg tool beyond FrictionArm's hand the estimate runs into
-:data:`SCALE_BOUNDS` (hand × 2, forearm × 0.5) or moves the model where friction then stops the
-arm, up to 1.8× the energy error of the unadapted law; nothing here tests whether the class
-explains the balance. On an elastic-joint arm the drive torque is the spring torque computed
+**The test of fit: the model moves only while it explains the balance better.** Before a
+window enters the estimate, both the candidate and the prior predict its work, each with the
+friction the earlier windows give it; the squared errors add up in ``score``. The controller
+takes the candidate while its sum is at most the prior's, else the prior: a prequential
+comparison, each window predicted by a model fitted without it, so that a class that does
+not explain the measured balance (or an estimate fitted to noise) loses to the prior and
+never drives the arm. It tests the balance, not the control: a model that predicts the
+energy better can still regulate worse where the balance does not see what the law needs
+(below).
+
+**What the class cannot represent, and what the balance cannot see** (measured in
+docs/designs.md). Link scales hold a uniform mass error, or one per link, exactly; the
+payload holds any rigid change of the last link (ElasticArm's 1.5 kg at the tip: its mass and
+first moment within 0.1 %, the energy error 59× below the unadapted law's), not one of an
+inner link. On FrictionArm the estimate does not find a tool beyond the hand: on the cycle the
+energy is constant and the balance measures little but friction, and the fast threshold lets
+it move the hand's scale instead; there the payload is off by default
+(lc_envs/plants.py). With link scales alone under that tool the candidate runs into
+:data:`SCALE_BOUNDS` (hand × 2, forearm × 0.5) and, on starts where it still predicts the
+balance better than the prior, moves the model where friction stops the arm (up to 1.9× the
+unadapted law's energy error). On an elastic-joint arm the drive torque is the spring torque computed
 with the controller's K: the balance identifies the links' parameters in units of the spring
 stiffness (θ φ / K), so a stiffness error is indistinguishable from a common scale of the
 links (springs 10 % soft: θ̂ = 1/0.9 on every link), which makes the gravity compensation
@@ -90,21 +115,39 @@ import pinocchio as pin
 
 from lc_envs.dynamics import RigidBodyModel
 
-__all__ = ["LINK_SPREAD", "SCALE_BOUNDS", "EnergyBalanceEstimator"]
+__all__ = ["LINK_SPREAD", "SCALE_BOUNDS", "EnergyBalanceEstimator", "physically_consistent"]
 
-#: bounds of the link scales θ̂ relative to the prior model
+#: bounds of the link scales θ̂ relative to the prior model (and of the last link's mass with
+#: its payload, relative to the prior's)
 SCALE_BOUNDS = (0.5, 2.0)
 #: prior standard deviation of a link's own scale, relative to that of the common scale
 LINK_SPREAD = 1.0
 #: prior standard deviation of the friction parameters [N m s/rad, N m]
 _FRICTION_PRIOR = 1.0
+#: halvings of a payload estimate that the bounds reject before it is dropped
+_SHRINK_STEPS = 20
+
+
+def physically_consistent(phi: np.ndarray) -> bool:
+    """Whether Pinocchio's ten dynamic parameters (m, m c, inertia at the frame's origin) are
+    those of a rigid body: the pseudo-inertia [[tr(I)/2 1 − I, m c], [m cᵀ, m]] is positive
+    definite (Wensing, Kim and Slotine 2017), i.e. a positive mass distribution has them."""
+    m, h = phi[0], phi[1:4]
+    inertia = np.array([[phi[4], phi[5], phi[7]], [phi[5], phi[6], phi[8]], [phi[7], phi[8], phi[9]]])
+    pseudo = np.empty((4, 4))
+    pseudo[:3, :3] = 0.5 * np.trace(inertia) * np.eye(3) - inertia
+    pseudo[:3, 3] = pseudo[3, :3] = h
+    pseudo[3, 3] = m
+    return bool(np.linalg.eigvalsh(pseudo)[0] > 0.0)
 
 
 class EnergyBalanceEstimator:
-    """Link scales θ̂ (and friction π̂) of a prior model from the measured energy balance.
+    """Link scales θ̂, a payload ψ̂ on the last link (and friction π̂) of a prior model from the
+    measured energy balance, with the test of fit that chooses between them and the prior.
 
     One call of :meth:`tick` per control tick; its state (the accumulated sums, the two
-    windows open across a boundary and the previous tick) is in :meth:`state_dict`.
+    windows open across a boundary, the previous tick and the fit scores) is in
+    :meth:`state_dict`.
 
     Args:
         prior: the controller's prior model (not changed; its link parameters are copied).
@@ -114,38 +157,52 @@ class EnergyBalanceEstimator:
             and the next one's rises.
         prior_std: prior standard deviation of the common scale of the links (> 0).
         noise_std: floor of the standard deviation of one window's balance [J] (> 0).
-        threshold: posterior standard deviation below which a combination of link scales
-            moves the model (> 0).
+        threshold: posterior standard deviation below which a combination of the parameters
+            moves the model (> 0; in units of ``prior_std``, module docstring).
         friction: a rigid-joint arm, whose joint friction is estimated too and whose drive
             torque is the held command; else an elastic-joint arm, whose drive torque is the
             spring torque measured at every sample.
+        payload_std: prior standard deviation of a payload's mass on the last link, relative
+            to that link's mass (≥ 0; 0: no payload in the class).
+        payload_reach: length [m] that scales the payload's prior: first moment σ_m ℓ,
+            inertia σ_m ℓ² (> 0).
     """
 
     #: the arrays of the estimator's state
-    state_keys = ("gram", "moment", "work_sq", "estimate", "applied", "windows", "phase", "started", "work", "viscous",
-                  "coulomb", "energy_start", "block_energy", "q", "qdot", "tau")
+    state_keys = ("gram", "moment", "work_sq", "estimate", "candidate", "applied", "score", "windows", "phase",
+                  "started", "work", "viscous", "coulomb", "energy_start", "block_energy", "q", "qdot", "tau")
 
     def __init__(self, prior: RigidBodyModel, dt: float, window: int, blend: int, prior_std: float,
-                 noise_std: float, threshold: float, friction: bool):
+                 noise_std: float, threshold: float, friction: bool, payload_std: float = 0.0,
+                 payload_reach: float = 0.15):
         if window % 2 or blend % 2 or blend < 2 or window <= blend:
             raise ValueError(f"window and blend must be even numbers of ticks with window > blend >= 2, "
                              f"got {window} and {blend}")
-        # the prior model, kept apart from the controller's (which the estimate rescales)
+        # the prior model, kept apart from the controller's (which the estimate changes)
         self._prior = copy.deepcopy(prior)
         model = self._prior.model
         self._phi = np.array([model.inertias[j].toDynamicParameters() for j in range(1, model.njoints)])
-        self.n = model.nq
+        self.n = n = model.nq
         self.dt = float(dt)
         self.window, self.blend = int(window), int(blend)
         self.friction = bool(friction)
         #: a drive torque measured at every sample (the springs), smooth in time: Simpson's rule
         self.smooth = not self.friction
-        size = 3 * self.n if friction else self.n
-        covariance = np.diag(np.concatenate([np.full(self.n, (LINK_SPREAD * prior_std) ** 2),
-                                             np.full(size - self.n, _FRICTION_PRIOR ** 2)]))
-        covariance[:self.n, :self.n] += prior_std ** 2  # the common scale of all links
+        self.payload = payload_std > 0.0
+        #: the model's parameters: n link scales, then the payload's ten dynamic parameters
+        self.k = n + (10 if self.payload else 0)
+        sigma = np.full(self.k, float(prior_std))  # the model parameters' prior deviations
+        if self.payload:
+            mass = payload_std * self._phi[-1, 0]
+            sigma[n:] = mass * np.array([1.0] + [payload_reach] * 3 + [payload_reach ** 2] * 6)
+        #: the model parameters in units of the link scales' prior deviation: the threshold's
+        self._unit = sigma / prior_std
+        size = self.k + (2 * n if friction else 0)
+        covariance = np.diag(np.concatenate([(LINK_SPREAD * prior_std) ** 2 * np.ones(n), sigma[n:] ** 2,
+                                             np.full(size - self.k, _FRICTION_PRIOR ** 2)]))
+        covariance[:n, :n] += prior_std ** 2  # the common scale of all links
         self._prior_precision = np.linalg.inv(covariance)
-        self._prior_mean = np.concatenate([np.ones(self.n), np.zeros(size - self.n)])
+        self._prior_mean = np.concatenate([np.ones(n), np.zeros(size - n)])
         self._noise_floor = float(noise_std) ** 2
         self._threshold = float(threshold)
         self.reset()
@@ -154,26 +211,43 @@ class EnergyBalanceEstimator:
     def link_scale(self) -> np.ndarray:
         """The link scales applied to the model: θ̂ in its determined directions, the prior in
         the others (one per link, relative to the prior model)."""
-        return self.applied.copy()
+        return self.applied[:self.n].copy()
 
-    def link_energies(self, q: np.ndarray, qdot: np.ndarray) -> np.ndarray:
-        """E_i(q, q̇) [J] of each link in the prior model (kinetic plus gravitational)."""
+    @property
+    def payload_parameters(self) -> np.ndarray:
+        """The payload ψ̂ applied to the last link: Pinocchio's ten dynamic parameters in its
+        frame (kg, kg m, kg m²); zeros without a payload in the class."""
+        return self.applied[self.n:].copy() if self.payload else np.zeros(10)
+
+    def link_parameters(self) -> np.ndarray:
+        """The links' dynamic parameters the model takes (n × 10, Pinocchio's order): the prior's
+        scaled by θ̂, the payload added to the last."""
+        phi = self._phi * self.applied[:self.n, None]
+        phi[-1] += self.payload_parameters
+        return phi
+
+    def features(self, q: np.ndarray, qdot: np.ndarray) -> np.ndarray:
+        """The energy's regressors in the model parameters at (q, q̇): each link's energy E_i in
+        the prior model [J] (kinetic plus gravitational), then the last link's ten
+        energy regressors (the payload's)."""
         model, data = self._prior.model, self._prior.data
         y = (pin.computeKineticEnergyRegressor(model, data, q, qdot)
              + pin.computePotentialEnergyRegressor(model, data, q)).reshape(self.n, 10)
-        return (y * self._phi).sum(axis=1)
+        energies = (y * self._phi).sum(axis=1)
+        return np.concatenate([energies, y[-1]]) if self.payload else energies
 
     def reset(self) -> None:
         """Back to the prior; the first window starts at the next tick."""
         size = len(self._prior_mean)
         self.gram, self.moment, self.work_sq = np.zeros((size, size)), np.zeros(size), np.zeros(1)
         self.estimate = self._prior_mean.copy()
-        self.applied = np.ones(self.n)
+        self.candidate, self.applied = self._prior_mean[:self.k].copy(), self._prior_mean[:self.k].copy()
+        self.score = np.zeros(2)  # squared prediction errors of the candidate and of the prior
         self.windows = np.zeros(1)
         # slot 0: the window whose weight falls in the current boundary block, slot 1: the one
         # whose weight rises (and stays 1 after the block)
         self.work, self.viscous, self.coulomb = np.zeros(2), np.zeros((2, self.n)), np.zeros((2, self.n))
-        self.energy_start, self.block_energy = np.zeros((2, self.n)), np.zeros(self.n)
+        self.energy_start, self.block_energy = np.zeros((2, self.k)), np.zeros(self.k)
         self.phase, self.started = np.zeros(1), np.zeros(2)
         self.q, self.qdot = np.zeros(self.n), np.zeros(self.n)
         self.tau = np.full(self.n, np.nan)  # no tick yet
@@ -192,7 +266,7 @@ class EnergyBalanceEstimator:
 
     def tick(self, q: np.ndarray, qdot: np.ndarray, tau: np.ndarray) -> np.ndarray | None:
         """Add the tick that ends at (q, q̇) with the link torque ``tau`` [N m] at its end; when
-        a window closes, the new bounded link scales θ̂ (else None)."""
+        a window closes, the links' dynamic parameters the model takes (else None)."""
         if np.isnan(self.tau[0]):  # the first sample of an episode: a window starts with weight 0
             self.phase[0] = 0.0
             self._sample(q, qdot, tau, 0)
@@ -232,7 +306,7 @@ class EnergyBalanceEstimator:
             return None
         edge = phase in (0, self.blend)
         self.block_energy += (1.0 if edge else (4.0 if phase % 2 else 2.0)) / (3.0 * self.blend) * \
-            self.link_energies(q, qdot)
+            self.features(q, qdot)
         if phase < self.blend:
             return None
         mean = self.block_energy.copy()  # the block's mean energy: the end of one window, the start of the next
@@ -245,28 +319,70 @@ class EnergyBalanceEstimator:
         return self._close(mean - self.energy_start[0], float(self.work[0]), self.viscous[0], self.coulomb[0])
 
     def _close(self, delta: np.ndarray, work: float, viscous: np.ndarray, coulomb: np.ndarray) -> np.ndarray:
-        """Add one window's balance to the estimate; the new link scales applied to the model."""
+        """Add one window's balance to the estimate; the link parameters the model takes next."""
         row = np.concatenate([delta, -viscous, -coulomb]) if self.friction else delta
+        k, prior = self.k, self._prior_mean
+        # the test of fit, before the window enters the estimate: how well the candidate and the
+        # prior (each with the friction the windows so far give it) predict this window's work
+        self.score += np.square([row[:k].dot(x) + row[k:].dot(self._friction_given(x)) - work
+                                 for x in (self.candidate, prior[:k])])
         self.gram += np.outer(row, row)
         self.moment += work * row
         self.windows += 1.0
         self.work_sq += work * work
-        # the balance's noise: the mean square residual of every window at the last estimate
-        # (never below the floor), so that noisy measurements weigh less against the prior
+        weight = self._weight()
+        covariance = np.linalg.inv(self._prior_precision + weight * self.gram)
+        estimate = covariance.dot(self._prior_precision.dot(prior) + weight * self.moment)
+        self.estimate = estimate
+        # only the combinations the windows have determined move the model: the eigen-directions
+        # of the model parameters' posterior covariance (in units of the link scales' prior
+        # deviation) whose standard deviation is below the threshold; the others stay at the prior
+        unit = self._unit
+        values, vectors = np.linalg.eigh(covariance[:k, :k] / np.outer(unit, unit))
+        known = vectors[:, values < self._threshold ** 2]
+        self.candidate = self._bounded(prior[:k] + unit * known.dot(known.T.dot((estimate[:k] - prior[:k]) / unit)))
+        # the model the controller takes: the candidate while it has predicted the windows at least
+        # as well as the prior, else the prior (a class that does not explain the balance, or
+        # an estimate not yet settled, never drives the arm)
+        self.applied = self.candidate.copy() if self.score[0] <= self.score[1] else prior[:k].copy()
+        return self.link_parameters()
+
+    def _weight(self) -> float:
+        """1/σ_b²: the inverse of the balance's noise, the mean square residual of every window at
+        the last estimate (never below the floor), so that noisy windows weigh less against
+        the prior."""
         theta = self.estimate
         residual = float(self.work_sq[0] - 2.0 * theta.dot(self.moment) + theta.dot(self.gram.dot(theta)))
-        weight = 1.0 / max(self._noise_floor, residual / float(self.windows[0]))
-        covariance = np.linalg.inv(self._prior_precision + weight * self.gram)
-        estimate = covariance.dot(self._prior_precision.dot(self._prior_mean) + weight * self.moment)
-        estimate[self.n:] = np.minimum(estimate[self.n:], 0.0)
-        self.estimate = estimate
-        # only the combinations of link scales the windows have determined move the model: the
-        # eigen-directions of θ's posterior covariance whose standard deviation is below the
-        # threshold; the others stay at the prior
-        values, vectors = np.linalg.eigh(covariance[:self.n, :self.n])
-        known = vectors[:, values < self._threshold ** 2]
-        self.applied = np.clip(1.0 + known.dot(known.T.dot(estimate[:self.n] - 1.0)), *SCALE_BOUNDS)
-        return self.link_scale
+        return 1.0 / max(self._noise_floor, residual / max(float(self.windows[0]), 1.0))
+
+    def _friction_given(self, x: np.ndarray) -> np.ndarray:
+        """The friction estimate of the windows so far with the model's parameters held at ``x``
+        (empty on an elastic-joint arm)."""
+        k = self.k
+        if not self.friction or not self.windows[0]:
+            return np.zeros(len(self._prior_mean) - k)
+        weight = self._weight()
+        precision = self._prior_precision[k:, k:] + weight * self.gram[k:, k:]
+        rhs = weight * (self.moment[k:] - self.gram[k:, :k].dot(x))
+        return np.linalg.solve(precision, rhs)
+
+    def _bounded(self, x: np.ndarray) -> np.ndarray:
+        """The model parameters within their bounds: link scales clipped to SCALE_BOUNDS; a payload
+        halved until the last link stays a rigid body (:func:`physically_consistent`) with its
+        mass within SCALE_BOUNDS of the prior's, and dropped if that does not happen."""
+        x = x.copy()
+        n = self.n
+        x[:n] = np.clip(x[:n], *SCALE_BOUNDS)
+        if self.payload:
+            base, mass = self._phi[-1] * x[n - 1], self._phi[-1, 0]
+            for _ in range(_SHRINK_STEPS):
+                last = base + x[n:]
+                if SCALE_BOUNDS[0] * mass <= last[0] <= SCALE_BOUNDS[1] * mass and physically_consistent(last):
+                    break
+                x[n:] *= 0.5
+            else:
+                x[n:] = 0.0
+        return x
 
     def state_dict(self) -> dict[str, np.ndarray]:
         """A copy of the estimator's state."""

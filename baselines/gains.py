@@ -146,6 +146,10 @@ class Gains:
         adaptation_noise: floor of the standard deviation of one window's energy balance [J].
         adaptation_threshold: posterior standard deviation below which a combination of link
             scales moves the model (FrictionArm's defaults: 0.03, baselines.adaptation).
+        adaptation_payload: prior standard deviation of a payload's mass on the last link,
+            relative to that link's mass (0: the class holds link scales only).
+        adaptation_payload_reach: length [m] that scales the payload's prior first moment
+            (σ_m ℓ) and inertia (σ_m ℓ²).
     """
 
     #: registry name of the controller these gains are for (for error messages)
@@ -161,6 +165,10 @@ class Gains:
     adaptation_noise: float = scalar(1e-5, unit="J", strict=True, doc="floor of a window's balance noise")
     adaptation_threshold: float = scalar(0.002, strict=True,
                                          doc="posterior std below which a link-scale combination moves the model")
+    adaptation_payload: float = scalar(1.0, doc="prior std of a payload's mass on the last link, relative to "
+                                                "that link's mass (0: no payload in the model class)")
+    adaptation_payload_reach: float = scalar(0.15, unit="m", strict=True,
+                                             doc="length scaling a payload's prior first moment and inertia")
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):

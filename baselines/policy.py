@@ -121,8 +121,9 @@ class AnalyticController(ABC):
             g = self.gains
             self.adaptation = EnergyBalanceEstimator(self.model, self.dt, window, blend, g.adaptation_prior,
                                                      g.adaptation_noise, g.adaptation_threshold,
-                                                     friction="theta" not in self.plant_parts)
-            self._prior_inertias = [self.model.model.inertias[j].copy() for j in range(1, self.model.model.njoints)]
+                                                     friction="theta" not in self.plant_parts,
+                                                     payload_std=g.adaptation_payload,
+                                                     payload_reach=g.adaptation_payload_reach)
 
     # --- one episode, one observation -----------------------------------------------------
 
@@ -132,7 +133,7 @@ class AnalyticController(ABC):
         parts = tuple(obs[s] for s in self._parts)
         if self.adaptation is not None:
             self.adaptation.reset()
-            self._set_link_scale(self.adaptation.link_scale)
+            self._set_link_parameters(self.adaptation.link_parameters())
         self._reset(*parts)
         self._last = {}
         self._ready = True
@@ -155,9 +156,9 @@ class AnalyticController(ABC):
                                  f"got {link_torque.tolist()}")
         parts = tuple(obs[s] for s in self._parts)
         if self.adaptation is not None:
-            scale = self.adaptation.tick(parts[0], parts[1], self._drive_torque(parts, self.adaptation.tau))
-            if scale is not None:
-                self._set_link_scale(scale)
+            phi = self.adaptation.tick(parts[0], parts[1], self._drive_torque(parts, self.adaptation.tau))
+            if phi is not None:
+                self._set_link_parameters(phi)
         u = self._act(*parts, float(obs[self._h_d_index]), link_torque)
         if not math.isfinite(u.dot(u)) and not np.isfinite(u).all():
             # _act commits the internal state only after the torques are computed; roll back
@@ -181,12 +182,12 @@ class AnalyticController(ABC):
         elastic-joint one (whatever the command)."""
         return command
 
-    def _set_link_scale(self, scale: np.ndarray) -> None:
-        """Rescale the links of the controller's model in place, relative to its prior model
-        (``model_mass_scale``), and refresh what depends on the model."""
+    def _set_link_parameters(self, phi: np.ndarray) -> None:
+        """Set the links of the controller's model in place to the dynamic parameters ``phi``
+        (n × 10, Pinocchio's order) and refresh what depends on the model."""
         model = self.model.model
-        for jid, (inertia, s) in enumerate(zip(self._prior_inertias, scale, strict=True), start=1):
-            model.inertias[jid] = pin.Inertia(inertia.mass * s, inertia.lever, inertia.inertia * s)
+        for jid, row in enumerate(phi, start=1):
+            model.inertias[jid] = pin.Inertia.FromDynamicParameters(row)
         self._model_changed()
 
     def _model_changed(self) -> None:
@@ -258,7 +259,7 @@ class AnalyticController(ABC):
             setattr(self, name, np.array(state[name], dtype=float, copy=True))
         if self.adaptation is not None:
             self.adaptation.load_state_dict({k: state[f"_adaptation.{k}"] for k in self.adaptation.state_keys})
-            self._set_link_scale(self.adaptation.link_scale)
+            self._set_link_parameters(self.adaptation.link_parameters())
 
     def check_env(self, env) -> None:
         """Raise ValueError if ``env`` is not an environment of the kind the controller was built for.

@@ -69,15 +69,21 @@ ELASTIC_ARM_PLANT = Plant(
     constraint_unit="m, rad",
 )
 
+#: FrictionArm's adaptation moves fast (threshold 0.03, baselines.adaptation) and keeps to link
+#: scales: with a payload in its class it moves the hand's scale instead of the payload, and
+#: under the 0.5 kg tool friction-lc+adaptation's energy error is 1.1-1.4x the unadapted
+#: law's on every start, with the push 2.5-3.5x that of the link scales alone (docs/designs.md)
+_FRICTION_ARM_ADAPTATION = {"adaptation_threshold": 0.03, "adaptation_payload": 0.0}
+
 FRICTION_ARM_PLANT = Plant(
     id="lc_envs/FrictionArm-v0",
     env_class="lc_envs.friction_arm:FrictionArmEnv",
     max_episode_steps=30_000,
     controllers={
         "friction-lc": {"K_H": 5.0, "kappa": 30.0, "Q_s": 0.07, "D_s": _D_S, "K_s": _K_S,
-                        "P": [10.0] * 6 + [1.0] * 6, "adaptation_threshold": 0.03},
+                        "P": [10.0] * 6 + [1.0] * 6, **_FRICTION_ARM_ADAPTATION},
         "rigid-lc": {"K_H": 5.0, "K_x": [k * d for k, d in zip(_K_S, _D_S, strict=True)], "D_x": _K_S,
-                     "adaptation_threshold": 0.03},
+                     **_FRICTION_ARM_ADAPTATION},
     },
     conditions=("nominal", "model-mass+20%", "model-mass+35%", "model-forearm-30%", "delay-3", "obs-noise",
                 "friction-x2", "low-energy", "payload-0.5kg", "com-forearm-3cm", "payload-0.5kg+delay+noise"),

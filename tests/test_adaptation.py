@@ -9,12 +9,14 @@ import pytest
 
 import lc_envs  # noqa: F401
 from baselines import make_controller
-from baselines.adaptation import EnergyBalanceEstimator
+from baselines.adaptation import EnergyBalanceEstimator, physically_consistent
+from baselines.conditions import get_condition
 
 
-def _run(env_id: str, controller: str, seed: int, seconds: float, **kwargs):
+def _run(env_id: str, controller: str, seed: int, seconds: float, env_kwargs: dict | None = None, **kwargs):
     """(energy error, constraint error) RMS over the last second, and the controller."""
-    env = gym.make(env_id, initial_state="random", max_episode_steps=-1, episode_seconds=seconds)
+    env = gym.make(env_id, initial_state="random", max_episode_steps=-1, episode_seconds=seconds,
+                   **(env_kwargs or {}))
     ctrl = make_controller(controller, env, **kwargs)
     obs, _ = env.reset(seed=seed)
     ctrl.reset(obs)
@@ -35,7 +37,7 @@ def test_link_energies_add_up_to_the_models_energy(env_id):
     rng = np.random.default_rng(0)
     for _ in range(5):
         q, qdot = rng.uniform(-1, 1, model.nq), rng.uniform(-1, 1, model.nq)
-        assert est.link_energies(q, qdot).sum() == pytest.approx(
+        assert est.features(q, qdot)[:est.n].sum() == pytest.approx(
             model.kinetic_energy(q, qdot) + model.potential_energy(q), rel=1e-12)
 
 
@@ -60,7 +62,7 @@ def test_the_energy_balance_closes_on_the_plants_parameters(env_id, controller):
 
     half = 0.5 * plant.dt
     residuals = {1.0: [], 1.1: []}
-    e0, work, friction = est.link_energies(obs[sl["q"]], obs[sl["qdot"]]), 0.0, 0.0
+    e0, work, friction = est.features(obs[sl["q"]], obs[sl["qdot"]])[:est.n], 0.0, 0.0
     for k in range(1, 3001):
         u = ctrl.act(obs)
         new, *_ = env.step(u)
@@ -69,7 +71,7 @@ def test_the_energy_balance_closes_on_the_plants_parameters(env_id, controller):
         friction -= half * f_v * (v0 * v0 + v1 * v1).sum() + f_c * np.abs(new[sl["q"]] - obs[sl["q"]]).sum()
         obs = new
         if k % 100 == 0:
-            e1 = est.link_energies(obs[sl["q"]], obs[sl["qdot"]])
+            e1 = est.features(obs[sl["q"]], obs[sl["qdot"]])[:est.n]
             for scale in residuals:
                 residuals[scale].append(scale * (e1 - e0).sum() - friction - work)
             e0, work, friction = e1, 0.0, 0.0
@@ -79,11 +81,16 @@ def test_the_energy_balance_closes_on_the_plants_parameters(env_id, controller):
 
 @pytest.mark.parametrize("scale", [0.9, 1.1])
 def test_adaptation_learns_elastic_lcs_masses_and_removes_both_errors(scale):
-    """elastic-lc with its masses scaled by 0.9 or 1.1: the estimate reaches 1/scale on every link
-    within 1 %, and the energy and constraint errors of the last second fall more than 10x."""
+    """elastic-lc with its masses scaled by 0.9 or 1.1: every link's mass and first moment in the
+    adapted model reach the plant's within 1 % (the last link's shared between its scale and the
+    payload), and the energy and constraint errors of the last second fall more than 10x."""
     base = _run("lc_envs/ElasticArm-v0", "elastic-lc", 20001, 8.0, model_mass_scale=scale)
     adapted = _run("lc_envs/ElasticArm-v0", "elastic-lc+adaptation", 20001, 8.0, model_mass_scale=scale)
-    np.testing.assert_allclose(adapted[2].adaptation.link_scale, 1 / scale, rtol=0.01)
+    plant = gym.make("lc_envs/ElasticArm-v0").unwrapped.dynamics.model
+    phi = np.array([plant.inertias[j].toDynamicParameters() for j in range(1, plant.njoints)])
+    # the arm moves in the x-z plane: mass, the first moment along the link (z) and I_yy act
+    seen = [0, 3, 6]
+    np.testing.assert_allclose(adapted[2].adaptation.link_parameters()[:, seen], phi[:, seen], rtol=0.01)
     assert adapted[0] < base[0] / 10 and adapted[1] < base[1] / 10
 
 
@@ -98,6 +105,87 @@ def test_adaptation_with_the_wrong_sign_of_the_input_work_fails():
     for _ in range(4000):
         obs, _, _, _, info = env.step(ctrl.act(obs))
     assert np.abs(ctrl.adaptation.link_scale - 1 / 1.1).max() > 0.05
+
+
+def _dynamic_parameters(env) -> np.ndarray:
+    model = env.unwrapped.dynamics.model
+    return np.array([model.inertias[j].toDynamicParameters() for j in range(1, model.njoints)])
+
+
+@pytest.mark.parametrize("env_id", ["lc_envs/ElasticArm-v0", "lc_envs/FrictionArm-v0"])
+def test_the_payload_regressors_give_the_payloads_energy(env_id):
+    """The last ten regressors, contracted with the payload's dynamic parameters (plant minus
+    description), give the plant's energy minus the description's at any state; the payload's
+    parameters with the offset mirrored (a sign error in the lever) do not."""
+    condition = {"lc_envs/ElasticArm-v0": "payload-1.5kg", "lc_envs/FrictionArm-v0": "payload-0.5kg"}[env_id]
+    kwargs = get_condition(condition).env_kwargs
+    plant, nominal = gym.make(env_id, **kwargs), gym.make(env_id)
+    mirrored = gym.make(env_id, payload={**kwargs["payload"], "offset": [-c for c in kwargs["payload"]["offset"]]})
+    est = EnergyBalanceEstimator(nominal.unwrapped.dynamics, 1e-3, 10, 2, 0.3, 1e-3, 0.002, friction=False,
+                                 payload_std=1.0)
+    psi = _dynamic_parameters(plant)[-1] - _dynamic_parameters(nominal)[-1]
+    psi_mirrored = _dynamic_parameters(mirrored)[-1] - _dynamic_parameters(nominal)[-1]
+    assert physically_consistent(_dynamic_parameters(plant)[-1])
+    rng = np.random.default_rng(1)
+    right, wrong = [], []
+    for _ in range(5):
+        q, qdot = rng.uniform(-1, 1, est.n), rng.uniform(-1, 1, est.n)
+        model = plant.unwrapped.dynamics
+        extra = model.kinetic_energy(q, qdot) + model.potential_energy(q) - est.features(q, qdot)[:est.n].sum()
+        right.append(est.features(q, qdot)[est.n:].dot(psi) - extra)
+        wrong.append(est.features(q, qdot)[est.n:].dot(psi_mirrored) - extra)
+        assert abs(right[-1]) < 1e-12 * max(1.0, abs(extra))
+    assert np.abs(wrong).max() > 1e-3
+
+
+def test_physical_consistency_rejects_what_no_body_has():
+    """A point mass is a rigid body; a negative mass or an inertia that breaks the triangle
+    inequality (I_zz > I_xx + I_yy about the centre of mass) is not."""
+    point = np.array([2.0, 0.2, 0.0, 0.0, 0.0, 0.0, 0.02, 0.0, 0.0, 0.02])  # 2 kg at x = 0.1 m
+    assert physically_consistent(point + np.array([0, 0, 0, 0, 1e-4, 0, 1e-4, 0, 0, 1e-4]))
+    assert not physically_consistent(point * np.array([-1, 1, 1, 1, 1, 1, 1, 1, 1, 1]))
+    assert not physically_consistent(np.array([1.0, 0, 0, 0, 0.01, 0, 0.01, 0, 0, 0.05]))
+
+
+def test_adaptation_finds_a_payload_on_elastic_arm_where_link_scales_cannot():
+    """ElasticArm with 1.5 kg at the last link's tip, the controller's model the description's:
+    the adapted last link's mass and first moment along the link come within 2 % of the plant's
+    and the energy error of the last second is at most 1/20 of the unadapted law's. The class
+    of link scales alone (adaptation_payload=0), which cannot hold the payload, stays at least
+    5x further from H_d."""
+    kwargs = get_condition("payload-1.5kg").env_kwargs
+    base = _run("lc_envs/ElasticArm-v0", "elastic-lc", 20001, 8.0, kwargs)
+    adapted = _run("lc_envs/ElasticArm-v0", "elastic-lc+adaptation", 20001, 8.0, kwargs)
+    scales_only = _run("lc_envs/ElasticArm-v0", "elastic-lc+adaptation", 20001, 8.0, kwargs, adaptation_payload=0.0)
+    phi = _dynamic_parameters(gym.make("lc_envs/ElasticArm-v0", **kwargs))[-1]
+    np.testing.assert_allclose(adapted[2].adaptation.link_parameters()[-1, [0, 3]], phi[[0, 3]], rtol=0.02)
+    assert adapted[0] < base[0] / 20
+    assert scales_only[0] > 5 * adapted[0]
+
+
+@pytest.mark.parametrize("truth", [1.0, 1.2])
+def test_the_fit_test_applies_a_model_only_while_it_predicts_the_balance_better(truth):
+    """Windows whose work is the link energies' change at scales ``truth`` plus a part no link
+    scale explains (independent of the energies, 0.05 J): at the prior's scales (truth 1) the
+    candidate moves only by fitting that part, predicts each next window worse than the prior,
+    and the model stays at the prior; at scales 1.2 (inside the class) the candidate predicts
+    better and is applied, within 0.05 of the truth. A model other than the prior is applied
+    only while its predictions have been the better."""
+    env = gym.make("lc_envs/ElasticArm-v0")
+    est = EnergyBalanceEstimator(env.unwrapped.dynamics, 1e-3, 10, 2, 0.3, 1e-3, 1.0, friction=False)
+    rng = np.random.default_rng(3)
+    prior = np.ones(est.n)
+    for _ in range(200):
+        delta = rng.normal(0.0, 0.1, est.n)
+        est._close(delta, float(truth * delta.sum() + rng.normal(0.0, 0.05)), np.zeros(0), np.zeros(0))
+        assert np.array_equal(est.applied, prior) or (np.array_equal(est.applied, est.candidate)
+                                                      and est.score[0] <= est.score[1])
+    if truth == 1.0:
+        assert np.abs(est.candidate - 1.0).max() > 0.0 and est.score[0] > est.score[1]
+        np.testing.assert_array_equal(est.applied, prior)
+    else:
+        assert est.score[0] < est.score[1]
+        np.testing.assert_allclose(est.link_scale, truth, atol=0.05)
 
 
 def test_adaptation_on_friction_lc_learns_a_mass_error_and_keeps_the_constraint():
