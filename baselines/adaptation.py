@@ -109,6 +109,7 @@ model it is given.
 from __future__ import annotations
 
 import copy
+import math
 
 import numpy as np
 import pinocchio as pin
@@ -124,6 +125,9 @@ SCALE_BOUNDS = (0.5, 2.0)
 LINK_SPREAD = 1.0
 #: prior standard deviation of the friction parameters [N m s/rad, N m]
 _FRICTION_PRIOR = 1.0
+#: bound of a window's sums [J, rad² s⁻¹, rad] (far beyond any motion of an arm): their squares enter
+#: the Gram matrix, which they must not overflow
+_SUM_LIMIT = 1e100
 #: halvings of a payload estimate that the bounds reject before it is dropped
 _SHRINK_STEPS = 20
 
@@ -266,9 +270,32 @@ class EnergyBalanceEstimator:
 
     def tick(self, q: np.ndarray, qdot: np.ndarray, tau: np.ndarray) -> np.ndarray | None:
         """Add the tick that ends at (q, q̇) with the link torque ``tau`` [N m] at its end; when
-        a window closes, the links' dynamic parameters the model takes (else None)."""
+        a window closes, the links' dynamic parameters the model takes (else None).
+
+        Raises:
+            ValueError: if the tick's sums overflow or exceed 1e100 (a state far beyond any
+                motion of the arm); the estimator is then exactly as before the call.
+        """
+        saved = {key: getattr(self, key) for key in self.state_keys}
+        try:
+            phi = self._tick(q, qdot, tau)
+            # sums whose squares could overflow a later window's would poison every tick after it
+            size = max(np.abs(self.work).max(), np.abs(self.viscous).max(), np.abs(self.coulomb).max(),
+                       np.abs(self.block_energy).max())
+            if not (size < _SUM_LIMIT and np.isfinite(self.gram).all() and np.isfinite(self.applied).all()):
+                raise FloatingPointError
+        except (FloatingPointError, np.linalg.LinAlgError):
+            for key, value in saved.items():
+                setattr(self, key, value)
+            raise ValueError(f"the energy balance overflows at q = {q.tolist()} rad, q̇ = {qdot.tolist()} rad/s "
+                             f"(the estimator is left as it was)") from None
+        return phi
+
+    def _tick(self, q: np.ndarray, qdot: np.ndarray, tau: np.ndarray) -> np.ndarray | None:
+        # the state's arrays are replaced, never written into: tick() undoes a failed tick by
+        # restoring the references it kept
         if np.isnan(self.tau[0]):  # the first sample of an episode: a window starts with weight 0
-            self.phase[0] = 0.0
+            self.phase = np.zeros(1)
             self._sample(q, qdot, tau, 0)
             self.q, self.qdot = q.copy(), qdot.copy()
             return None
@@ -278,17 +305,18 @@ class EnergyBalanceEstimator:
         if not self.smooth:  # the held command over the tick, the trapezoid of the measured q̇
             half = 0.5 * self.dt
             p0, p1 = self.qdot.dot(self.tau), qdot.dot(tau)
-            self.work += half * (w0 * p0 + w1 * p1)
+            self.work = self.work + half * (w0 * p0 + w1 * p1)
             v0, v1 = self.qdot * self.qdot, qdot * qdot
-            self.viscous += half * (np.outer(w0, v0) + np.outer(w1, v1))
-            self.coulomb += np.outer(0.5 * (w0 + w1), np.abs(q - self.q))
+            self.viscous = self.viscous + half * (np.outer(w0, v0) + np.outer(w1, v1))
+            self.coulomb = self.coulomb + np.outer(0.5 * (w0 + w1), np.abs(q - self.q))
         self.q, self.qdot = q.copy(), qdot.copy()
         if phase == self.window:  # the next cycle: the rising window starts to fall
-            self.work[0], self.viscous[0], self.coulomb[0] = self.work[1], self.viscous[1], self.coulomb[1]
-            self.energy_start[0], self.started[0] = self.energy_start[1], self.started[1]
-            self.work[1], self.viscous[1], self.coulomb[1], self.started[1] = 0.0, 0.0, 0.0, 0.0
+            self.work = np.array([self.work[1], 0.0])
+            self.viscous, self.coulomb = (np.stack([a[1], np.zeros(self.n)]) for a in (self.viscous, self.coulomb))
+            self.energy_start = np.stack([self.energy_start[1], self.energy_start[1]])
+            self.started = np.array([self.started[1], 0.0])
             phase = 0
-        self.phase[0] = float(phase)
+        self.phase = np.array([float(phase)])
         return self._sample(q, qdot, tau, phase)
 
     def _sample(self, q: np.ndarray, qdot: np.ndarray, tau: np.ndarray, phase: int) -> np.ndarray | None:
@@ -301,21 +329,21 @@ class EnergyBalanceEstimator:
             # block, 2 at even ones and at block edges (1 + 1 where two blocks meet; at the ends
             # of a window's support its weight is 0)
             c = 4.0 if phase % 2 else 2.0
-            self.work += (third * c * qdot.dot(tau)) * self._weights(phase)
+            self.work = self.work + (third * c * qdot.dot(tau)) * self._weights(phase)
         if not in_block:
             return None
         edge = phase in (0, self.blend)
-        self.block_energy += (1.0 if edge else (4.0 if phase % 2 else 2.0)) / (3.0 * self.blend) * \
-            self.features(q, qdot)
+        self.block_energy = self.block_energy + (1.0 if edge else (4.0 if phase % 2 else 2.0)) / (3.0 * self.blend) \
+            * self.features(q, qdot)
         if phase < self.blend:
             return None
-        mean = self.block_energy.copy()  # the block's mean energy: the end of one window, the start of the next
-        self.block_energy[:] = 0.0
+        mean = self.block_energy  # the block's mean energy: the end of one window, the start of the next
+        self.block_energy = np.zeros(self.k)
         closing = bool(self.started[0])
-        self.energy_start[1], self.started[1] = mean, 1.0
+        self.energy_start = np.stack([self.energy_start[0], mean])
+        self.started = np.array([0.0, 1.0])
         if not closing:
             return None
-        self.started[0] = 0.0
         return self._close(mean - self.energy_start[0], float(self.work[0]), self.viscous[0], self.coulomb[0])
 
     def _close(self, delta: np.ndarray, work: float, viscous: np.ndarray, coulomb: np.ndarray) -> np.ndarray:
@@ -324,12 +352,14 @@ class EnergyBalanceEstimator:
         k, prior = self.k, self._prior_mean
         # the test of fit, before the window enters the estimate: how well the candidate and the
         # prior (each with the friction the windows so far give it) predict this window's work
-        self.score += np.square([row[:k].dot(x) + row[k:].dot(self._friction_given(x)) - work
-                                 for x in (self.candidate, prior[:k])])
-        self.gram += np.outer(row, row)
-        self.moment += work * row
-        self.windows += 1.0
-        self.work_sq += work * work
+        self.score = self.score + np.square([row[:k].dot(x) + row[k:].dot(self._friction_given(x)) - work
+                                             for x in (self.candidate, prior[:k])])
+        self.gram = self.gram + np.outer(row, row)
+        self.moment = self.moment + work * row
+        self.windows = self.windows + 1.0
+        self.work_sq = self.work_sq + work * work
+        if not (np.isfinite(self.gram).all() and math.isfinite(float(self.work_sq[0]))):
+            raise FloatingPointError
         weight = self._weight()
         covariance = np.linalg.inv(self._prior_precision + weight * self.gram)
         estimate = covariance.dot(self._prior_precision.dot(prior) + weight * self.moment)

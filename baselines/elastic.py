@@ -101,6 +101,14 @@ class ElasticLimitCycleController(AnalyticController):
     def _drive_torque(self, parts: tuple[np.ndarray, ...], command: np.ndarray) -> np.ndarray:
         return self.K * (parts[2] - parts[0])
 
+    def _save(self) -> tuple:
+        # the solver's warm start (its last Jacobian) and the potential's η change with a tick too
+        return super()._save() + (self.minimizer._jacobian_inverse, self.potential.eta)
+
+    def _restore(self, saved: tuple) -> None:
+        super()._restore(saved[:-2])
+        self.minimizer._jacobian_inverse, self.potential.eta = saved[-2:]
+
     def _model_changed(self) -> None:
         super()._model_changed()
         self.q_bar_d = self.minimizer.solve(self.potential, self.q_bar_d)

@@ -22,14 +22,18 @@ The base class owns what every controller shares: the gains (:mod:`baselines.gai
 controller's model and its view of the task (:meth:`lc_envs.tasks.LimitCycleTask.for_model`),
 checking and reading the observation, the diagnostics of the last tick and the internal
 state. A bad observation (wrong shape, NaN or inf, H_d < 0) raises ``ValueError`` before any
-internal state changes, and so does a tick whose torques come out non-finite: the state is
-never poisoned.
+internal state changes; a tick that fails later (torques or an energy balance that come out
+non-finite, a solver that finds no solution) raises and leaves the controller exactly as it
+was before the call: a tick replaces the arrays of the internal state, never writes into
+them, so keeping their references undoes it (:meth:`_save`).
 
 With ``adaptation=True`` (names ``"<controller>+adaptation"``) a controller also corrects its
-own model online from the measured energy balance (:mod:`baselines.adaptation`): before each
-tick's law it adds the tick to the estimator, and where a window closes it rescales the links
-of its model (a private copy) in place and refreshes what depends on them
-(:meth:`_model_changed`). The estimator's state is part of ``state_dict``.
+own model online from the measured energy balance (:mod:`baselines.adaptation`): once a
+tick's torques are computed it adds the tick to the estimator, and where a window closes it
+sets the links of its model (a private copy) in place and refreshes what depends on them
+(:meth:`_model_changed`), from the next tick on: the command goes out with the model it
+started with, and the window's linear algebra follows it. The estimator's state is part of
+``state_dict``.
 """
 
 from __future__ import annotations
@@ -155,18 +159,36 @@ class AnalyticController(ABC):
                 raise ValueError(f"{self.name}: link_torque must be {self.action_low.shape[0]} finite torques [N m], "
                                  f"got {link_torque.tolist()}")
         parts = tuple(obs[s] for s in self._parts)
-        if self.adaptation is not None:
-            phi = self.adaptation.tick(parts[0], parts[1], self._drive_torque(parts, self.adaptation.tau))
-            if phi is not None:
-                self._set_link_parameters(phi)
-        u = self._act(*parts, float(obs[self._h_d_index]), link_torque)
-        if not math.isfinite(u.dot(u)) and not np.isfinite(u).all():
-            # _act commits the internal state only after the torques are computed; roll back
-            raise ValueError(f"{self.name}: the control law gave non-finite torques {u.tolist()} for this state")
+        saved = self._save()
+        phi = None
+        try:
+            u = self._act(*parts, float(obs[self._h_d_index]), link_torque)
+            if not math.isfinite(u.dot(u)) and not np.isfinite(u).all():
+                raise ValueError(f"{self.name}: the control law gave non-finite torques {u.tolist()} for this state")
+            for name in self.state_attributes:
+                value = getattr(self, name)
+                if not math.isfinite(value.dot(value)) and not np.isfinite(value).all():
+                    raise ValueError(f"{self.name}: the internal state {name} would become non-finite at this state")
+            if self.adaptation is not None:  # after the torques: a failed tick leaves it untouched
+                phi = self.adaptation.tick(parts[0], parts[1], self._drive_torque(parts, self.adaptation.tau))
+        except Exception:
+            self._restore(saved)
+            raise
+        if phi is not None:
+            self._set_link_parameters(phi)
         if self.adaptation is not None:
             self._parts_now = parts
             self.command_sent(u)
         return u
+
+    def _save(self) -> tuple:
+        """References to what a tick replaces: the internal state (whose arrays a tick replaces,
+        never writes into) and the diagnostics; :meth:`_restore` undoes a failed tick with them."""
+        return tuple(getattr(self, name) for name in self.state_attributes) + (self._last,)
+
+    def _restore(self, saved: tuple) -> None:
+        for name, value in zip((*self.state_attributes, "_last"), saved, strict=True):
+            setattr(self, name, value)
 
     def command_sent(self, u: np.ndarray) -> None:
         """Tell the controller the motor torques [N m] sent at this tick, when they differ from

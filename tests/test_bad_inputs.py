@@ -3,6 +3,8 @@ environments (the command-line tools: tests/test_bad_cli_inputs.py)."""
 
 from __future__ import annotations
 
+import copy
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -193,6 +195,43 @@ def test_controller_input_is_checked_and_its_state_never_poisoned():
         ctrl.load_state_dict({k: v for k, v in before.items() if k != "s_d"})
     with pytest.raises(ValueError, match="lacks _adaptation"):
         make_controller("friction-lc+adaptation", env).load_state_dict(before)
+
+
+_EVERY_CONTROLLER = [(F, "friction-lc"), (F, "friction-lc+adaptation"), (F, "rigid-lc"), (F, "rigid-lc+adaptation"),
+                     (E, "elastic-lc"), (E, "elastic-lc+adaptation"), (E, "cascaded"), (E, "cascaded+adaptation")]
+
+
+@pytest.mark.parametrize(("env_id", "name"), _EVERY_CONTROLLER)
+@pytest.mark.parametrize("speed", [1e155, 1e100])
+def test_a_tick_that_fails_leaves_the_controller_exactly_as_before(env_id, name, speed):
+    """Mid-episode (past a closed window of the adaptation), one observation with finite but
+    absurd velocities: the tick raises ValueError (torques or energy balance beyond floating
+    point, 1e155 overflowing the law and 1e100 only the balance's sums), and the controller,
+    its estimator and model included, is exactly as before: its state is bit-identical and its
+    next torques equal those of a twin that never saw the bad observation."""
+    env = gym.make(env_id, initial_state="random")
+    ctrl = make_controller(name, env, model_mass_scale=1.1)
+    obs, _ = env.reset(seed=3)
+    ctrl.reset(obs)
+    for _ in range(250):
+        obs, *_ = env.step(ctrl.act(obs))
+    twin = copy.deepcopy(ctrl)
+    before = ctrl.state_dict()
+    bad = obs.copy()
+    bad[env.unwrapped.obs_slices["qdot"]] = speed
+    try:
+        ctrl.act(bad)
+    except ValueError:
+        pass
+    else:  # a law that stays finite there must at least not poison itself: the check below
+        assert speed == 1e100 and ctrl.adaptation is None, f"{name} accepted velocities of {speed} rad/s"
+        return
+    after = ctrl.state_dict()
+    assert before.keys() == after.keys() and all(np.array_equal(before[k], after[k]) for k in before)
+    for _ in range(120):
+        u = ctrl.act(obs)
+        np.testing.assert_array_equal(u, twin.act(obs))
+        obs, *_ = env.step(u)
 
 
 def test_a_controller_meets_the_environment_it_was_built_for():

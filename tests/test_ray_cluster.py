@@ -13,6 +13,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import secrets
 import shutil
 import signal
 import socket
@@ -56,12 +57,18 @@ def cluster(tmp_path_factory):
     # a temporary directory of its own: the cluster's sessions and its address file
     # (ray_current_cluster, which a later ray.init() without an address would follow) stay there
     temp_dir = tmp_path_factory.mktemp("ray")
+    # and a token of its own: Ray >= 2.5x starts a cluster only with token authentication, from
+    # ~/.ray/auth_token unless RAY_AUTH_TOKEN_PATH names another file (older Rays ignore it)
+    token = temp_dir / "auth_token"
+    token.write_text(secrets.token_hex(32))
+    token.chmod(0o600)
+    environment = {**os.environ, "RAY_AUTH_TOKEN_PATH": str(token)}
     log = temp_dir / "head.log"
     with log.open("wb") as out:
         head = subprocess.Popen(["ray", "start", "--head", "--block", f"--port={port}", "--node-ip-address=127.0.0.1",
                                  f"--temp-dir={temp_dir}", "--num-cpus=2", "--disable-usage-stats",
                                  "--include-dashboard=false"],
-                                stdout=out, stderr=subprocess.STDOUT, start_new_session=True)
+                                stdout=out, stderr=subprocess.STDOUT, start_new_session=True, env=environment)
     session = os.getsid(head.pid)
     address = f"127.0.0.1:{port}"
     try:
@@ -69,7 +76,7 @@ def cluster(tmp_path_factory):
         while b"Ray runtime started" not in log.read_bytes():  # what ray start prints once the cluster is up
             assert head.poll() is None and time.monotonic() < deadline, "the test's Ray cluster did not start"
             time.sleep(0.2)
-        yield address, session
+        yield address, session, environment
     finally:
         with contextlib.suppress(ProcessLookupError):  # the head's group, as the head's own shutdown
             os.killpg(session, signal.SIGTERM)
@@ -107,11 +114,11 @@ def _ray_workers(session: int) -> list[int]:
 
 
 def test_a_cluster_run_equals_a_serial_run_and_survives_a_killed_worker(cluster, tmp_path):
-    address, session = cluster
+    address, session, environment = cluster
     env = '{"episode_seconds": 3.0}'
     serial = _lc_eval(*CASE, "--env-kwargs", env, "--out", str(tmp_path / "serial"))
     run = _lc_eval(*CASE, "--env-kwargs", env, "--backend", "ray", "--ray-address", address,
-                   "--out", str(tmp_path / "ray"))
+                   "--out", str(tmp_path / "ray"), env=environment)
     killed = None
     deadline = time.monotonic() + 120
     while killed is None and time.monotonic() < deadline and run.poll() is None:
