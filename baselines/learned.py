@@ -7,15 +7,16 @@ one from an ``lc-train`` run directory:
 
 - ``DIR/config.json``: how the policy's environment is built (a residual environment id and
   its keywords, see :mod:`baselines.residual`) and how it was trained;
-- ``DIR/model.zip``: the model (loadable with SB3's ``Algo.load``);
-- ``DIR/vecnormalize.pkl``: the observation normalization, if training used one
-  (``best_vecnormalize.pkl``: its statistics when ``best_model.zip`` was saved).
+- ``DIR/model.zip``: the model (SB3's format);
+- ``DIR/vecnormalize.npz``: the observation normalization, if training used one
+  (``best_vecnormalize.npz``: its statistics when ``best_model.zip`` was saved).
+
+Nothing in the directory is unpickled (:mod:`baselines.policy_files`).
 """
 
 from __future__ import annotations
 
 import json
-import pickle
 from pathlib import Path
 from typing import Any
 
@@ -67,8 +68,9 @@ class SB3Policy:
 
     Args:
         model: an SB3 algorithm instance.
-        normalizer: the ``VecNormalize`` whose observation statistics the model was trained
-            with (its ``normalize_obs`` is applied), or None.
+        normalizer: the observation normalization the model was trained with (an
+            :class:`~baselines.policy_files.ObservationNormalizer`, or a live ``VecNormalize``:
+            its ``normalize_obs`` is applied), or None.
     """
 
     name = "policy"
@@ -89,7 +91,7 @@ class SB3Policy:
         stats = None if self.normalizer is None else np.shape(self.normalizer.obs_rms.mean)
         if stats is not None and stats != self.model.observation_space.shape:
             raise ValueError(f"the observation normalization has statistics of shape {stats}, the policy's "
-                             f"observations {self.model.observation_space.shape}: a vecnormalize.pkl of another run")
+                             f"observations {self.model.observation_space.shape}: a vecnormalize.npz of another run")
 
     def reset(self, obs: np.ndarray) -> None:
         """Nothing to initialize: the base controller's state lives in the environment wrapper."""
@@ -116,16 +118,21 @@ class LearnedPolicy(SB3Policy):
     """
 
     def __init__(self, directory: str | Path, model_file: str = "model.zip"):
+        from baselines.policy_files import load_model, load_normalizer, refuse_pickles
+        from lc_envs.registration import make_env
+
         self.directory = Path(directory)
         self.config = read_config(self.directory, model_file)
-        model = algorithm_class(self.config["algo"]).load(self.directory / model_file, device="cpu")
-        normalizer = None
+        refuse_pickles(self.directory)
+        env = make_env(self.config["env_id"], **self.config["env_kwargs"])  # its spaces, as the run built them
+        try:
+            model = load_model(algorithm_class(self.config["algo"]), self.directory / model_file, self.config,
+                               env.observation_space, env.action_space, device="cpu")
+        finally:
+            env.close()
         # each model with the normalization statistics it was saved with
-        stats_path = self.directory / ("best_vecnormalize.pkl" if model_file == "best_model.zip" else "vecnormalize.pkl")
-        if stats_path.exists():
-            with stats_path.open("rb") as f:
-                normalizer = pickle.load(f)  # VecNormalize without its environment: statistics only
-        super().__init__(model, normalizer)
+        stats = self.directory / ("best_vecnormalize.npz" if model_file == "best_model.zip" else "vecnormalize.npz")
+        super().__init__(model, load_normalizer(stats) if stats.exists() else None)
 
     def check_env(self, env) -> None:
         """Raise ValueError if ``env`` is not the environment the policy was trained on."""

@@ -6,7 +6,7 @@ Each policy of :data:`eval.designs.POLICIES` is an ``lc-train`` run with the key
 hyperparameters, timesteps and seed stated there; ``--parallel N`` runs N trainings at once
 (one core each). The run directories replace those in ``--out``; what training writes only
 to resume (the replay buffer) and TensorBoard logs are removed, so that what remains is what
-``lc-eval`` needs: ``config.json``, ``model.zip`` and ``vecnormalize.pkl`` (the run's best
+``lc-eval`` needs: ``config.json``, ``model.zip`` and ``vecnormalize.npz`` (the run's best
 periodic evaluation, on seeds never used by the scenarios: its ``best_model.zip`` and the
 normalization statistics saved with it) and the learning curve ``evaluations.jsonl``. The
 wall time of each training goes to ``OUT/<name>/training.json``, the learning curves of all
@@ -31,7 +31,7 @@ from eval.designs import POLICIES, POLICY_DIR, PolicySpec  # noqa: E402
 from eval.plots import plot_learning_curves  # noqa: E402
 
 #: files of a run directory that evaluation needs, and their names in the shipped directory
-KEEP = {"config.json": "config.json", "best_model.zip": "model.zip", "best_vecnormalize.pkl": "vecnormalize.pkl",
+KEEP = {"config.json": "config.json", "best_model.zip": "model.zip", "best_vecnormalize.npz": "vecnormalize.npz",
         "evaluations.jsonl": "evaluations.jsonl", "training.json": "training.json"}
 
 

@@ -31,7 +31,7 @@ __all__ = ["EpisodeLog", "RunLock", "check_resume", "jsonable", "read_episodes",
            "versions"]
 
 #: the files of a trained policy whose contents belong to a run's identity
-POLICY_FILES = ("config.json", "model.zip", "vecnormalize.pkl")
+POLICY_FILES = ("config.json", "model.zip", "vecnormalize.npz")
 
 _PACKAGES = ("lc-envs", "numpy", "scipy", "mujoco", "pin", "gymnasium", "stable-baselines3", "torch", "matplotlib")
 

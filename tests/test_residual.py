@@ -309,6 +309,9 @@ def test_tiny_training_run_through_the_cli_then_lc_eval(tmp_path):
     model = SAC.load(run / "model.zip")
     assert model.num_timesteps == 300
     assert (run / "best_model.zip").exists()
+    assert not list(run.glob("*.pkl"))  # nothing a later load would have to unpickle
+    with np.load(run / "replay_buffer.npz") as buffer:  # the transitions it holds, not its capacity
+        assert len(buffer["observations"]) == 300
     evaluations = [json.loads(line) for line in (run / "evaluations.jsonl").read_text().splitlines()]
     assert [e["timesteps"] for e in evaluations] == [100, 200, 300]
     # TensorBoard has the orbit metrics at the steps the evaluations ran
@@ -338,6 +341,8 @@ def test_tiny_training_run_through_the_cli_then_lc_eval(tmp_path):
          "--hyperparams", str(tmp_path / "hp.json"), "--resume", "--quiet"], capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr
     assert SAC.load(run / "model.zip").num_timesteps == 400
+    with np.load(run / "replay_buffer.npz") as buffer:  # the stored transitions and the new ones
+        assert len(buffer["observations"]) == 400
 
 
 def _write(path, value):

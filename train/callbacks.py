@@ -13,6 +13,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from tqdm import tqdm
 
 from baselines.learned import SB3Policy
+from baselines.policy_files import save_normalizer
 from eval.metrics import episode_metrics
 from eval.trajectory import rollout
 from train.config import EVAL_SEED_OFFSET
@@ -107,5 +108,5 @@ class OrbitEvalCallback(BaseCallback):
             self.best = orbit
             self.model.save(self.out_dir / "best_model.zip")
             if self.normalizer is not None:  # the statistics the best model was evaluated with
-                self.normalizer.save(self.out_dir / "best_vecnormalize.pkl")
+                save_normalizer(self.normalizer, self.out_dir / "best_vecnormalize.npz")
         return entry

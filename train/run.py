@@ -7,8 +7,8 @@ directory receives
 - ``config.json``: everything needed to reproduce and to evaluate the run (environment id and
   keywords, base, algorithm, hyperparameters, seed, timesteps, versions);
 - ``model.zip`` (SB3's ``Algo.load``), ``best_model.zip`` (best periodic evaluation by
-  orbit error), ``vecnormalize.pkl`` if the hyperparameters ask for ``normalize``,
-  ``replay_buffer.pkl`` for off-policy algorithms (to ``--resume``);
+  orbit error), ``vecnormalize.npz`` if the hyperparameters ask for ``normalize``,
+  ``replay_buffer.npz`` for off-policy algorithms (to ``--resume``; the transitions it holds);
 - ``evaluations.jsonl``: the periodic evaluations (timesteps, mean reward, energy_rmse,
   orbit_error over the evaluation episodes): the learning curve;
 - ``tb/``: TensorBoard logs (SB3's, plus ``eval/*``).
@@ -33,6 +33,14 @@ from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
 from baselines.learned import algorithm_class
+from baselines.policy_files import (
+    load_model,
+    load_replay_buffer,
+    refuse_pickles,
+    restore_normalizer,
+    save_normalizer,
+    save_replay_buffer,
+)
 from eval.records import versions
 from lc_envs.registration import make_env
 from train.callbacks import OrbitEvalCallback, ProgressBar
@@ -90,7 +98,12 @@ def train(config: TrainConfig, out_dir: Path, resume: bool = False, show_progres
     cls = algorithm_class(config.algo)
     if resume:
         _check_resume(config, out_dir)
-        done = cls.load(out_dir / "model.zip", device="cpu").num_timesteps
+        refuse_pickles(out_dir)
+        probe = make_env(config.env_id, **config.env_kwargs)
+        stored = json.loads((out_dir / "config.json").read_text())
+        done = load_model(cls, out_dir / "model.zip", stored, probe.observation_space, probe.action_space,
+                          device="cpu").num_timesteps
+        probe.close()
         if config.timesteps <= done:
             raise ValueError(f"--resume: the run in {out_dir} has {done} timesteps already; --timesteps "
                              f"({config.timesteps}) must be larger to extend it")
@@ -112,15 +125,16 @@ def train(config: TrainConfig, out_dir: Path, resume: bool = False, show_progres
                         vec_env_cls=vec_cls, vec_env_kwargs=vec_kwargs)
     normalizer = None
     if config.normalize:
-        stats = out_dir / "vecnormalize.pkl"
-        normalizer = VecNormalize.load(stats, venv) if resume and stats.exists() else \
+        stats = out_dir / "vecnormalize.npz"
+        normalizer = restore_normalizer(stats, venv) if resume and stats.exists() else \
             VecNormalize(venv, norm_obs=True, norm_reward=False)
         venv = normalizer
     tb = str(out_dir / "tb")
     if resume:
-        model = cls.load(out_dir / "model.zip", env=venv, device="cpu", tensorboard_log=tb)
-        if hasattr(model, "load_replay_buffer") and (out_dir / "replay_buffer.pkl").exists():
-            model.load_replay_buffer(out_dir / "replay_buffer.pkl")
+        model = load_model(cls, out_dir / "model.zip", config.to_json(), venv.observation_space, venv.action_space,
+                           env=venv, device="cpu", tensorboard_log=tb)
+        if hasattr(model, "replay_buffer") and (out_dir / "replay_buffer.npz").exists():
+            load_replay_buffer(model.replay_buffer, out_dir / "replay_buffer.npz")
         remaining = config.timesteps - model.num_timesteps
     else:
         noise = {}
@@ -147,6 +161,6 @@ def train(config: TrainConfig, out_dir: Path, resume: bool = False, show_progres
 def _save(model, normalizer, out_dir: Path) -> None:
     model.save(out_dir / "model.zip")
     if normalizer is not None:
-        normalizer.save(out_dir / "vecnormalize.pkl")
-    if hasattr(model, "save_replay_buffer"):
-        model.save_replay_buffer(out_dir / "replay_buffer.pkl")
+        save_normalizer(normalizer, out_dir / "vecnormalize.npz")
+    if getattr(model, "replay_buffer", None) is not None:
+        save_replay_buffer(model.replay_buffer, out_dir / "replay_buffer.npz")
