@@ -84,7 +84,12 @@ class SB3Policy:
         return self.model.observation_space
 
     def check_env(self, env) -> None:
-        """Raise ValueError if ``env``'s observations are not laid out as the model's."""
+        """Raise ValueError if ``env``'s observations are not laid out as the model's, or a
+        wrapper changes the spaces the model acts in."""
+        from baselines.protocol import check_unwrapped_spaces
+
+        if hasattr(env, "unwrapped"):
+            check_unwrapped_spaces(env, self.name)
         if env.observation_space.shape != self.model.observation_space.shape:
             raise ValueError(f"the policy's observations have shape {self.model.observation_space.shape}, the "
                              f"environment's {env.observation_space.shape}: another observation layout")

@@ -48,6 +48,7 @@ import pinocchio as pin
 
 from baselines.adaptation import EnergyBalanceEstimator
 from baselines.gains import Gains, default_gains
+from baselines.protocol import check_unwrapped_spaces
 from lc_envs.base_env import LimitCycleEnv
 from lc_envs.registration import plant_of
 
@@ -85,6 +86,7 @@ class AnalyticController(ABC):
         plant = getattr(env, "unwrapped", None)
         if not isinstance(plant, LimitCycleEnv):
             raise TypeError(f"{self.name} needs an lc_envs plant environment (gym.make('lc_envs/...')), got {env!r}")
+        check_unwrapped_spaces(env, self.name)
         declaration = plant_of(plant)
         if gains is None:
             source = described_plant(plant, overrides.get("model", "nominal"))
@@ -296,6 +298,8 @@ class AnalyticController(ABC):
             env_id = repr(env)
         if env_id != self.env_id:
             raise ValueError(f"{self.name} was built for {self.env_id}, not for {env_id}")
+        if hasattr(env, "unwrapped"):
+            check_unwrapped_spaces(env, self.name)
         if env.observation_space.shape != self.observation_space.shape:
             raise ValueError(f"{self.name} was built for {self.env_id}'s observations {self.observation_space.shape}, "
                              f"not for {env.observation_space.shape} (a residual environment's?)")

@@ -14,7 +14,7 @@ from typing import Any, Protocol, runtime_checkable
 import gymnasium as gym
 import numpy as np
 
-__all__ = ["Policy", "make_policy", "policy_names"]
+__all__ = ["Policy", "check_unwrapped_spaces", "make_policy", "policy_names"]
 
 
 @runtime_checkable
@@ -38,6 +38,32 @@ class Policy(Protocol):
 
     def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
         """Restore an internal state from :meth:`state_dict`."""
+
+
+def check_unwrapped_spaces(env: gym.Env, who: str) -> None:
+    """ValueError unless ``env`` acts and observes as its innermost environment does.
+
+    A policy of this package reads the plant's (or residual environment's) observations and
+    gives actions in its units (torques in N m, residuals in [−1, 1]); a wrapper in between
+    that transforms actions or observations (any ``gym.ActionWrapper`` or
+    ``gym.ObservationWrapper``: ``RescaleAction``, ``ClipAction``, ``NormalizeObservation``...,
+    or any wrapper that changes a space) would turn them into something else without a word.
+    Wrappers that pass both through (``TimeLimit``, ``RecordEpisodeStatistics``, SB3's
+    ``Monitor``) are accepted.
+    """
+    inner, layer, found = env.unwrapped, env, []
+    while layer is not inner and hasattr(layer, "env"):
+        changes = [kind for kind in ("action_space", "observation_space")
+                   if getattr(layer, kind) != getattr(layer.env, kind)]
+        if changes or isinstance(layer, (gym.ActionWrapper, gym.ObservationWrapper)):
+            found.append(type(layer).__name__)
+        layer = layer.env
+    if found:
+        raise ValueError(
+            f"{who}: {', '.join(found)} between the environment and {type(inner).__name__} transforms its actions or "
+            f"observations, and the policy reads and acts in {type(inner).__name__}'s own (torques in N m, "
+            f"residuals in [-1, 1]). Build the policy on the environment without that wrapper, and apply the "
+            f"transformation to the policy's input and output yourself if you need it")
 
 
 def policy_names(env_id: str | None = None) -> list[str]:

@@ -58,6 +58,7 @@ import numpy as np
 from gymnasium import spaces
 
 from baselines.policy import AnalyticController
+from baselines.protocol import check_unwrapped_spaces
 from baselines.registry import make_controller
 from baselines.residual_modes import ResidualMode, make_mode
 from lc_envs.constrained_minimum import ConstrainedMinimumError
@@ -101,6 +102,7 @@ class ResidualEnv(gym.Env):
                  base_randomization: dict[str, Any] | None = None, base_state: bool = False,
                  mode_kwargs: dict[str, Any] | None = None, plant_randomization: dict[str, Any] | None = None,
                  plant_factory: Callable[..., gym.Env] | None = None):
+        check_unwrapped_spaces(plant, "ResidualEnv")  # it sends the plant torques in N m
         self._plant_env = plant
         self.plant = plant.unwrapped.plant
         self.plant_randomization = _check_plant_randomization(plant_randomization, self.plant, plant_factory)
@@ -375,6 +377,7 @@ class ZeroResidual:
         """Raise ValueError unless ``env`` is a residual environment."""
         if not isinstance(env.unwrapped, ResidualEnv):
             raise ValueError(f"{self.name} acts in a residual environment (a ResidualEnv), not in {env}")
+        check_unwrapped_spaces(env, self.name)
 
     def reset(self, obs: np.ndarray) -> None:
         """Nothing to reset: the policy has no state."""

@@ -57,11 +57,13 @@ class ResidualRule(ABC):
 
     def check_env(self, env: gym.Env) -> None:
         """Raise ValueError unless ``env`` is a residual environment of the rule's mode."""
+        from baselines.protocol import check_unwrapped_spaces
         from baselines.residual import ResidualEnv
 
         residual = env.unwrapped
         if not isinstance(residual, ResidualEnv):
             raise ValueError(f"{self.name} acts in a residual environment (a ResidualEnv), not in {env}")
+        check_unwrapped_spaces(env, self.name)
         if residual.mode.name not in self.modes:
             raise ValueError(f"{self.name} acts in mode {' or '.join(map(repr, self.modes))}, the residual environment's "
                              f"is {residual.mode.name!r} (pass mode={self.modes[0]!r})")

@@ -4,6 +4,7 @@ environments (the command-line tools: tests/test_bad_cli_inputs.py)."""
 from __future__ import annotations
 
 import copy
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -12,6 +13,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from baselines import make_controller
+from baselines.learned import LearnedPolicy
+from baselines.protocol import make_policy
 from baselines.residual import ResidualEnv, ZeroResidual
 from eval.trajectory import rollout
 
@@ -311,3 +314,30 @@ def test_valid_keywords_make_a_working_environment(env_id, kwargs, seed):
         assert INFO_KEYS <= set(info) and obs.shape == env.observation_space.shape
         if truncated:
             break
+
+
+@pytest.mark.parametrize("wrap", [lambda e: gym.wrappers.RescaleAction(e, -1.0, 1.0),
+                                  lambda e: gym.wrappers.ClipAction(e),
+                                  lambda e: gym.wrappers.NormalizeObservation(e),
+                                  lambda e: gym.wrappers.TransformObservation(e, lambda o: 2 * o, e.observation_space)])
+def test_a_policy_refuses_a_wrapper_that_transforms_actions_or_observations(wrap):
+    """An action or observation wrapper between the environment and the plant (or residual
+    environment) is named and refused by the controllers, the residual environment, the rules
+    and the learned policies; wrappers that pass both through are accepted."""
+    with pytest.raises(ValueError, match=r"between the environment and FrictionArmEnv transforms"):
+        make_controller("friction-lc", wrap(gym.make(F)))
+    with pytest.raises(ValueError, match="between the environment and FrictionArmEnv"):
+        ResidualEnv(wrap(gym.make(F)), base="friction-lc", scale=1.0)
+    residual = wrap(gym.make("lc_envs/FrictionArmResidual-v0", mode="push"))
+    with pytest.raises(ValueError, match="between the environment and ResidualEnv"):
+        make_policy("push-sign-v", residual)
+    with pytest.raises(ValueError, match="between the environment and ResidualEnv"):
+        ZeroResidual(residual)
+    ctrl = make_controller("friction-lc", gym.make(F))
+    with pytest.raises(ValueError, match="between the environment and FrictionArmEnv"):
+        ctrl.check_env(wrap(gym.make(F)))
+    learned = LearnedPolicy(Path(__file__).resolve().parents[1] / "eval" / "policies" / "friction-lc-residual")
+    with pytest.raises(ValueError, match="between the environment and ResidualEnv"):
+        learned.check_env(wrap(gym.make("lc_envs/FrictionArmResidual-v0", **learned.config["env_kwargs"])))
+    plain = gym.wrappers.RecordEpisodeStatistics(gym.make(F))
+    make_controller("friction-lc", plain).check_env(plain)
