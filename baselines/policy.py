@@ -111,6 +111,10 @@ class AnalyticController(ABC):
         self._h_d_index = self.obs_slices["H_d"].start
         self._ready = False
         adaptive = self.gains.adaptation
+        given = [k for k in overrides if k.startswith("adaptation_")]
+        if given and not adaptive:
+            raise ValueError(f"{self.name}: {', '.join(given)} set(s) the model adaptation, which is off: use the design "
+                             f"'{self.name}+adaptation' (or adaptation=True)")
         # an adapting controller rescales its model in place: it needs a copy of its own
         own = adaptive or not self.gains.nominal_model
         self.model = source.dynamics.perturbed(self.gains.model_mass_scale) if own else source.dynamics
@@ -122,14 +126,27 @@ class AnalyticController(ABC):
         #: the model's online correction (None unless ``adaptation``)
         self.adaptation: EnergyBalanceEstimator | None = None
         if adaptive:
-            blend = max(2, 2 * round(0.5 * self.gains.adaptation_blend / self.dt))  # even: Simpson's rule
-            window = max(blend + 2, 2 * round(0.5 * self.gains.adaptation_window / self.dt))
+            # even numbers of control periods (Simpson's rule): a default is rounded to the nearest,
+            # a value given must be one, and a window must outlast its boundary block
+            blend, window = (self._even_ticks(name, name in overrides) for name in ("adaptation_blend", "adaptation_window"))
+            if window <= blend:
+                raise ValueError(f"{self.name}: adaptation_window ({window * self.dt:g} s) must be longer than "
+                                 f"adaptation_blend ({blend * self.dt:g} s)")
             g = self.gains
             self.adaptation = EnergyBalanceEstimator(self.model, self.dt, window, blend, g.adaptation_prior,
                                                      g.adaptation_noise, g.adaptation_threshold,
                                                      friction="theta" not in self.plant_parts,
                                                      payload_std=g.adaptation_payload,
                                                      payload_reach=g.adaptation_payload_reach)
+
+    def _even_ticks(self, name: str, given: bool) -> int:
+        """The gain ``name`` [s] as an even number (≥ 2) of control periods."""
+        seconds = getattr(self.gains, name)
+        ticks = max(2, 2 * round(0.5 * seconds / self.dt))
+        if given and abs(ticks * self.dt - seconds) > 1e-9 * max(seconds, self.dt):
+            raise ValueError(f"{self.name}: {name} must be an even number (>= 2) of control periods of {self.dt:g} s, "
+                             f"got {seconds:g} s; the nearest is {ticks * self.dt:g} s")
+        return ticks
 
     # --- one episode, one observation -----------------------------------------------------
 

@@ -27,8 +27,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["ObservationNormalizer", "load_model", "load_normalizer", "load_replay_buffer", "refuse_pickles",
-           "restore_normalizer", "save_normalizer", "save_replay_buffer", "serialized_keys"]
+__all__ = ["ObservationNormalizer", "load_model", "load_normalizer", "load_replay_buffer", "read_replay_buffer",
+           "refuse_pickles", "restore_normalizer", "save_normalizer", "save_replay_buffer", "serialized_keys"]
 
 #: the files of earlier versions that only unpickling reads, and what replaces each
 PICKLES = {"vecnormalize.pkl": "vecnormalize.npz", "best_vecnormalize.pkl": "best_vecnormalize.npz",
@@ -188,13 +188,26 @@ def save_replay_buffer(buffer, path: Path) -> None:
     np.savez(path, **arrays, pos=buffer.pos, full=buffer.full)
 
 
-def load_replay_buffer(buffer, path: Path) -> None:
-    """Fill an SB3 ``ReplayBuffer`` (of the same layout) with the transitions stored at ``path``."""
+def read_replay_buffer(path: Path) -> dict[str, np.ndarray]:
+    """The arrays of a stored replay buffer, checked to be complete.
+
+    Raises:
+        ValueError: for a file that is not one (cut short, another format).
+    """
     try:
         with np.load(path, allow_pickle=False) as data:
             stored = {k: data[k] for k in data.files}
-    except (OSError, ValueError, zipfile.BadZipFile) as err:
-        raise ValueError(f"{path} is not the replay buffer lc-train writes: {err}") from None
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as err:
+        raise ValueError(f"{path} is not the replay buffer lc-train writes (cut short?): {err}") from None
+    missing = [k for k in ("pos", "full", "observations", "actions", "rewards", "dones") if k not in stored]
+    if missing:
+        raise ValueError(f"{path} is not the replay buffer lc-train writes: it lacks {', '.join(missing)}")
+    return stored
+
+
+def load_replay_buffer(buffer, path: Path) -> None:
+    """Fill an SB3 ``ReplayBuffer`` (of the same layout) with the transitions stored at ``path``."""
+    stored = read_replay_buffer(path)
     pos, full = int(stored.pop("pos")), bool(stored.pop("full"))
     for key, values in stored.items():
         target = getattr(buffer, key, None)

@@ -401,7 +401,7 @@ _RESIDUAL_KEYS = ("base", "scale", "mode", "action_repeat", "base_kwargs", "base
 RESIDUAL_DEFAULTS = {"episode_seconds": 10.0, "initial_state": "random", "action_repeat": 10}
 
 
-def make_residual_env(plant_id: str, **kwargs: Any) -> ResidualEnv:
+def make_residual_env(plant_id: str, /, **kwargs: Any) -> ResidualEnv:
     """The entry point of a plant's residual id: ``ResidualEnv(gym.make(plant_id, **plant_kwargs), ...)``.
 
     Keywords: ``base`` (controller name, default the plant's ``residual_base``; ``"none"``

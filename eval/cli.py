@@ -183,6 +183,8 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--controller needs --env")
     if args.workers < 1:
         parser.error("--workers must be >= 1")
+    if args.ray_address is not None and args.backend != "ray":
+        parser.error("--ray-address names a Ray cluster for --backend ray; add --backend ray (or drop --ray-address)")
     try:
         # heavy imports after argument parsing, so that --help and --list stay fast
         from eval.records import RunLock

@@ -85,17 +85,22 @@ def load_trajectory(path: Path) -> Trajectory:
                       truncation_reason=None, wall_seconds=float("nan"), schedule=data["schedule"].tolist())
 
 
-def finish_run(scenario: Scenario, results: list[EpisodeResult], out_dir: Path, plots: bool = True) -> str:
-    """Write summary.json, summary.md, report.md and the plots; return the summary markdown."""
+def finish_run(scenario: Scenario, results: list[EpisodeResult], out_dir: Path, plots: bool = True,
+               incomplete: str | None = None) -> str:
+    """Write summary.json, summary.md, report.md and the plots; return the summary markdown.
+    ``incomplete``: why the records are not the whole run (stated first in each file)."""
     records = [r.record for r in results]
     summary = summarize(records, [c.name for c in scenario.cases])
     checks = evaluate_expectations(scenario.expectations, summary)
     (out_dir / "summary.json").write_text(json.dumps(jsonable(
-        {"scenario": scenario.name, "description": scenario.description, "cases": summary, "checks": checks}), indent=2))
+        {"scenario": scenario.name, "description": scenario.description, "complete": incomplete is None,
+         "incomplete": incomplete, "cases": summary, "checks": checks}), indent=2))
     text = _summary_markdown(scenario, summary, checks, ci=False)
+    if incomplete is not None:
+        text = f"**Incomplete run**: {incomplete}\n\n{text}"
     (out_dir / "summary.md").write_text(text)
     figures = _write_plots(scenario, results, summary, out_dir) if plots else []
-    _write_report(out_dir, scenario, summary, checks, figures)
+    _write_report(out_dir, scenario, summary, checks, figures, incomplete)
     return text
 
 
@@ -112,7 +117,26 @@ def summarize_dir(out_dir: Path, plots: bool = True) -> str:
                                                 rec.get("controller_kwargs", {}))
         npz = out_dir / "trajectories" / f"{slug(rec['case'])}__seed{rec['seed']}.npz"
         results.append(EpisodeResult(case, rec["seed"], rec, load_trajectory(npz) if npz.exists() else None))
-    return finish_run(scenario, results, out_dir, plots=plots)
+    return finish_run(scenario, results, out_dir, plots=plots, incomplete=_incompleteness(out_dir, scenario, records))
+
+
+def _incompleteness(out_dir: Path, scenario: Scenario, records: list[dict]) -> str | None:
+    """Why the records of ``out_dir`` are not its whole run (None if they are): episodes
+    missing from the cases and seeds run.json names, or a run still writing."""
+    from eval.records import RunLock
+
+    seeds = read_run_info(out_dir).get("seeds") or []
+    expected = len(scenario.cases) * len(seeds)
+    reasons = []
+    if len(records) < expected:
+        reasons.append(f"{len(records)} of the {expected} episodes of run.json ({len(scenario.cases)} cases x "
+                       f"{len(seeds)} seeds) are finished; complete them with lc-eval --resume")
+    try:
+        with RunLock(out_dir):
+            pass
+    except ValueError:
+        reasons.append("an lc-eval is still writing to the directory")
+    return "; ".join(reasons) or None
 
 
 def _summary_markdown(scenario: Scenario, summary, checks, ci: bool, header: bool = True) -> str:
@@ -130,10 +154,12 @@ def _summary_markdown(scenario: Scenario, summary, checks, ci: bool, header: boo
     return "\n".join(parts)
 
 
-def _write_report(out_dir: Path, scenario: Scenario, summary, checks, figures: list[Path]) -> None:
+def _write_report(out_dir: Path, scenario: Scenario, summary, checks, figures: list[Path],
+                  incomplete: str | None = None) -> None:
     info = json.loads((out_dir / "run.json").read_text()) if (out_dir / "run.json").exists() else {}
     seeds = info.get("seeds", sorted({s for v in summary.values() for s in v["seeds"]}))
     lines = [f"# lc-eval report: {scenario.name}", "", scenario.description, "",
+             *([f"**Incomplete run**: {incomplete}", ""] if incomplete is not None else []),
              f"- command: `{info.get('command', 'lc-eval')}`",
              f"- started: {info.get('started', '?')} on {info.get('host', '?')}",
              f"- seeds: {seeds}",

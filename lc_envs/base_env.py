@@ -123,9 +123,18 @@ class LimitCycleEnv(MujocoEnv):
         self.link_dofs = np.array([self.model.joint(j).dofadr[0] for j in self.link_joints])
         self.link_qpos = np.array([self.model.joint(j).qposadr[0] for j in self.link_joints])
         self._q_index, self._qdot_index = as_slice(self.link_qpos), as_slice(self.link_dofs)
+        # the hard stops of the limited hinge and slide joints (±inf elsewhere) [rad, m]
+        self._qpos_low, self._qpos_high = np.full(self.model.nq, -np.inf), np.full(self.model.nq, np.inf)
+        for j in range(self.model.njnt):
+            if self.model.jnt_limited[j] and int(self.model.jnt_type[j]) in (int(mujoco.mjtJoint.mjJNT_HINGE),
+                                                                              int(mujoco.mjtJoint.mjJNT_SLIDE)):
+                adr = self.model.jnt_qposadr[j]
+                self._qpos_low[adr], self._qpos_high[adr] = self.model.jnt_range[j]
         self.dynamics = self._rigid_body_model(self.model)
         self.task: LimitCycleTask = self._build_task()
         cfg = self.config
+        self._check_energy_reach()
+        self._check_centre_within_stops()
         self.reward = LimitCycleReward(cfg.energy_weight, cfg.constraint_weight, cfg.effort_weight,
                                        cfg.energy_reward_scale, cfg.constraint_reward_scale)
         self.pushes = PushSchedule(self.config.pushes, self.model, self.link_dofs)
@@ -147,6 +156,29 @@ class LimitCycleEnv(MujocoEnv):
         self._needs_reset = True
         self._last_obs = np.zeros(n_obs)
         self._delay = ActuationDelay(self.config.action_delay, self.model.nu)
+
+    def _check_centre_within_stops(self) -> None:
+        """ValueError if the orbit's centre q̄ lies beyond a link joint's hard stops (the MJCF's
+        ranges, which MuJoCo reads in degrees unless ``<compiler angle="radian"/>``)."""
+        low, high = self._qpos_low[self.link_qpos], self._qpos_high[self.link_qpos]
+        outside = (self.task.q_bar < low) | (self.task.q_bar > high)
+        if outside.any():
+            i = int(np.flatnonzero(outside)[0])
+            raise ValueError(f"q_d: the orbit's centre puts link joint {i} at {self.task.q_bar[i]:g} rad, beyond its "
+                             f"range [{low[i]:g}, {high[i]:g}] rad in the MJCF (MuJoCo reads an MJCF's angles in "
+                             f"degrees unless it says <compiler angle=\"radian\"/>)")
+
+    def _check_energy_reach(self) -> None:
+        """ValueError if an H_d of the schedule is more kinetic energy than the arm can hold below
+        max_joint_velocity: the orbit passes through q̄, where all of H is kinetic, and its
+        episodes would end as diverged at the first swing (a generous bound: every joint at the
+        limit, ½ v² n tr M(q̄))."""
+        h_d = max(value for _, value in self.task.schedule.as_list())
+        v = self.config.max_joint_velocity
+        reach = 0.5 * v * v * len(self.link_dofs) * float(np.trace(self.dynamics.mass_matrix(self.task.q_bar)))
+        if h_d > reach:
+            raise ValueError(f"H_d must be at most {reach:.4g} J here, got {h_d:g} J: more kinetic energy than the arm "
+                             f"holds with every joint below max_joint_velocity = {v:g} rad/s")
 
     def _bind_views(self) -> None:
         # views into MuJoCo's state (its buffers live as long as the data): no copies per step
@@ -310,6 +342,8 @@ class LimitCycleEnv(MujocoEnv):
         super(MujocoEnv, self).reset(seed=seed)
         mujoco.mj_resetData(self.model, self.data)
         qpos, qvel = self._initial_state(name)
+        # a random start drawn beyond a hard stop starts at the stop (a large reset_noise_scale)
+        qpos = np.clip(qpos, self._qpos_low, self._qpos_high)
         qpos, qvel = self._override_state(qpos, qvel, options)
         self.set_state(qpos, qvel)
         self.pushes.reset()
@@ -336,6 +370,12 @@ class LimitCycleEnv(MujocoEnv):
             # a speed the first step would call divergence is not a state to start from
             target[adr] = as_vector(value, len(adr), f"options[{key!r}]", low=-vmax if is_vel else None,
                                     high=vmax if is_vel else None)
+            outside = (target[adr] < self._qpos_low[adr]) | (target[adr] > self._qpos_high[adr]) if not is_vel else []
+            if np.any(outside):
+                i = int(np.flatnonzero(outside)[0])
+                raise ValueError(f"options[{key!r}]: entry {i} ({target[adr][i]:g}) is beyond its joint's hard stops "
+                                 f"[{self._qpos_low[adr][i]:g}, {self._qpos_high[adr][i]:g}] (rad or m): not a "
+                                 f"state the plant can be in")
         return qpos, qvel
 
     @abstractmethod

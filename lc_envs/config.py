@@ -31,7 +31,8 @@ class EnvConfig:
         initial_state: ``"paper"`` (the paper's start, off the submanifold),
             ``"equilibrium"`` (at rest in the task's equilibrium) or ``"random"`` (seeded,
             near the submanifold; see the environment's docstring).
-        reset_noise_scale: scale of the random start [rad, rad/s].
+        reset_noise_scale: scale of the random start [rad, rad/s] (a position drawn beyond a
+            joint's hard stop starts at the stop).
         pushes: schedule of impulses, see :mod:`lc_envs.pushes`.
         energy_weight: reward weight of H̃² [1/J²].
         constraint_weight: reward weight of ‖x‖² [1/(unit of x)²].
@@ -102,6 +103,11 @@ class EnvConfig:
         self.max_joint_velocity = as_scalar(self.max_joint_velocity, "max_joint_velocity", low=0.0, low_inclusive=False)
         self.obs_noise = as_scalar(self.obs_noise, "obs_noise", low=0.0)
         self.action_delay = as_integer(self.action_delay, "action_delay (control periods)", low=0)
+        if self.action_delay * self.control_dt >= self.episode_seconds:
+            # the motors would apply nothing but the zero torque before the first action, all episode
+            raise ValueError(f"action_delay must be shorter than the episode: {self.action_delay} control periods "
+                             f"are {self.action_delay * self.control_dt:g} s, episode_seconds is "
+                             f"{self.episode_seconds:g} s")
         self.payload = as_payload(self.payload)
 
     def validate_dims(self, n: int) -> None:

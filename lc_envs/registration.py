@@ -30,8 +30,22 @@ from gymnasium.envs.registration import load_env_creator, register, registry
 __all__ = ["PLANTS", "EpisodeLengthWarning", "Plant", "make_env", "make_plant", "plant_id", "plant_of",
            "register_plant", "residual_id"]
 
-_PLANT_ENTRY_POINT = "lc_envs.registration:make_plant"
-_RESIDUAL_ENTRY_POINT = "baselines.residual:make_residual_env"
+class _EntryPoint:
+    """The entry point of one registered id: its plant fixed, so that no keyword of gym.make
+    can name another plant (a ``plant_id`` given there is an unknown keyword of the plant)."""
+
+    def __init__(self, plant_id: str, residual: bool):
+        self.plant_id, self.residual = plant_id, residual
+
+    def __call__(self, **kwargs: Any) -> gym.Env:
+        if self.residual:
+            from baselines.residual import make_residual_env
+
+            return make_residual_env(self.plant_id, **kwargs)
+        return make_plant(self.plant_id, **kwargs)
+
+    def __repr__(self) -> str:
+        return f"{'make_residual_env' if self.residual else 'make_plant'}({self.plant_id!r}, ...)"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -113,14 +127,14 @@ def register_plant(plant: Plant) -> None:
         raise ValueError(f"plant {plant.id!r} is already declared differently")
     PLANTS[plant.id] = plant
     if plant.id not in registry:
-        register(id=plant.id, entry_point=_PLANT_ENTRY_POINT, kwargs={"plant_id": plant.id},
+        register(id=plant.id, entry_point=_EntryPoint(plant.id, residual=False),
                  max_episode_steps=plant.max_episode_steps)
     if plant.residual_base is not None and plant.residual_id not in registry:
-        register(id=plant.residual_id, entry_point=_RESIDUAL_ENTRY_POINT, kwargs={"plant_id": plant.id},
+        register(id=plant.residual_id, entry_point=_EntryPoint(plant.id, residual=True),
                  max_episode_steps=plant.residual_max_episode_steps)
 
 
-def make_plant(plant_id: str, **kwargs: Any) -> gym.Env:
+def make_plant(plant_id: str, /, **kwargs: Any) -> gym.Env:
     """The registered entry point of a plant id: its environment class with the declared
     keywords updated by ``kwargs``; warns (:class:`EpisodeLengthWarning`) when the keywords
     give longer episodes than the id's ``max_episode_steps``."""

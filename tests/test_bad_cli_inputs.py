@@ -61,6 +61,7 @@ LC_EVAL = [
      "--env-kwargs sets obs_noise, which --condition obs-noise fixes"),
     (["--env", F, "--controller", "rigid-lc", "--condition", "model-mass+20%",
       "--controller-kwargs", '{"model_mass_scale": 1.1}'], "--controller-kwargs sets model_mass_scale"),
+    (["--env", F, "--controller", "rigid-lc", "--ray-address", "127.0.0.1:6379"], "add --backend ray"),
 ]
 
 
@@ -186,8 +187,12 @@ def test_lc_train_hyperparameter_files(tmp_path, capsys):
     bad_json.write_text("{oops")
     not_mapping.write_text("[1, 2]")
     bad_yaml.write_text("a: [1, 2")
+    quoted, zero = tmp_path / "quoted.json", tmp_path / "zero.yaml"
+    quoted.write_text('{"normalize": "false"}')  # a string, which bool() would call true
+    zero.write_text("eval_freq: 0")
     for path, match in ((bad_json, f"{bad_json} is not valid JSON"), (not_mapping, "mapping"),
-                        (bad_yaml, f"{bad_yaml} is not valid YAML"), (tmp_path / "missing.json", "missing.json")):
+                        (bad_yaml, f"{bad_yaml} is not valid YAML"), (tmp_path / "missing.json", "missing.json"),
+                        (quoted, "normalize must be true or false"), (zero, "eval_freq must be an integer >= 1")):
         status, err = _cli(lc_train.main, ["--env", F, "--timesteps", "10", "--hyperparams", str(path), "--out",
                                            str(tmp_path / "run"), "--quiet"], capsys)
         assert status == 2 and match in err, err
@@ -309,9 +314,10 @@ def test_an_interrupted_training_exits_cleanly_and_can_be_extended(tmp_path):
                                                   "policy_kwargs": {"net_arch": [8]}}))
     proc = subprocess.Popen([*args, "--timesteps", "100000"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 120
-    while not (out / "config.json").exists() and time.time() < deadline:
+    # into the training loop: SB3 writes its TensorBoard events file when learning starts
+    while not list(out.glob("tb/*/events.out.tfevents.*")) and time.time() < deadline:
         time.sleep(0.2)
-    time.sleep(3.0)  # into the training loop
+    time.sleep(1.0)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130 and "Traceback" not in err and "interrupted; the model so far is saved" in err, err

@@ -237,6 +237,31 @@ def test_a_tick_that_fails_leaves_the_controller_exactly_as_before(env_id, name,
         obs, *_ = env.step(u)
 
 
+@pytest.mark.parametrize(("env_id", "kwargs", "error", "match"), [
+    ("lc_envs/Arm-v0", {"plant_id": F}, TypeError, "'plant_id'"),
+    ("lc_envs/FrictionArmResidual-v0", {"plant_id": E}, TypeError, "'plant_id'"),
+    (F, {"action_delay": 10**7}, ValueError, "action_delay must be shorter than the episode"),
+    (F, {"H_d": 1e308}, ValueError, "H_d must be at most"),
+    (E, {"H_d": [[0.0, 1.0], [5.0, 1e200]]}, ValueError, "H_d must be at most"),
+])
+def test_keywords_that_would_mean_something_else_are_refused(env_id, kwargs, error, match):
+    with pytest.raises(error, match=match):
+        gym.make(env_id, **kwargs)
+
+
+@pytest.mark.parametrize(("name", "kwargs", "match"), [
+    ("friction-lc+adaptation", {"adaptation_window": 0.01}, r"adaptation_window \(0.01 s\) must be longer"),
+    ("friction-lc+adaptation", {"adaptation_window": 0.5005}, "even number .* the nearest is 0.5 s"),
+    ("elastic-lc+adaptation", {"adaptation_blend": 0.003}, "even number .* got 0.003 s"),
+    ("friction-lc", {"adaptation_window": 0.2}, "the model adaptation, which is off"),
+])
+def test_adaptation_windows_are_what_was_asked(name, kwargs, match):
+    env = gym.make(F if name.startswith("friction") else E)
+    with pytest.raises(ValueError, match=match):
+        make_controller(name, env, **kwargs)
+    make_controller(name.removesuffix("+adaptation") + "+adaptation", env, adaptation_window=0.2)
+
+
 def test_a_controller_meets_the_environment_it_was_built_for():
     friction = make_controller("friction-lc", gym.make(F))
     with pytest.raises(ValueError, match="built for lc_envs/FrictionArm-v0, not for lc_envs/ElasticArm-v0"):

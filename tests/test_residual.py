@@ -343,6 +343,9 @@ def test_tiny_training_run_through_the_cli_then_lc_eval(tmp_path):
     assert SAC.load(run / "model.zip").num_timesteps == 400
     with np.load(run / "replay_buffer.npz") as buffer:  # the stored transitions and the new ones
         assert len(buffer["observations"]) == 400
+    # the evaluation schedule goes on where it stopped (not at 301, 302, ...)
+    assert [json.loads(line)["timesteps"] for line in (run / "evaluations.jsonl").read_text().splitlines()] == \
+        [100, 200, 300, 400]
 
 
 def _write(path, value):

@@ -261,6 +261,11 @@ def urdf_variant(tmp_path, old: str, new: str) -> str:
     ("", "", {"torque_limit": [0.1, 40.0, 20.0]}, "joint 'j1' needs"),
     ("", "", {"q_d": [0.0, 3.0, 0.0]}, "outside the limits of joint 'j2'"),
     ("", "", {"robot": "no_such_robot"}, "catalogue name"),
+    ('<limit lower="-2.5" upper="2.5" effort="40"', '<limit lower="2.5" upper="-2.5" effort="40"', {},
+     "joint 'j2' .* lower must be below upper"),
+    ('<child link="link3"/><origin xyz="0 0 0.3"', '<child link="link3"/><mimic joint="j2"/><origin xyz="0 0 0.3"', {},
+     "'j3' mimics 'j2'"),
+    ("", "", {"locked": {"finger": 0.5}, "joints": ["j1", "j2", "j3"]}, r"locked\['finger'\] = 0.5 is outside"),
 ])
 def test_bad_descriptions_and_specs_name_the_fault(tmp_path, old, new, kwargs, message):
     robot = urdf_variant(tmp_path, old, new) if old else THREE_LINK
@@ -269,6 +274,16 @@ def test_bad_descriptions_and_specs_name_the_fault(tmp_path, old, new, kwargs, m
         kwargs["q_d"] = [1.0, 0.0, 0.0]
     with pytest.raises(ValueError, match=message):
         make(ARM, **kwargs)
+
+
+def test_a_start_beyond_the_hard_stops_is_refused_and_a_random_one_starts_at_them():
+    env = make(ARM, robot=THREE_LINK)
+    with pytest.raises(ValueError, match=r"options\['q'\]: entry 1 \(3\) is beyond its joint's hard stops \[-2.5, 2.5\]"):
+        env.reset(options={"q": [0.0, 3.0, 0.0]})
+    wide = make(ARM, robot=THREE_LINK, reset_noise_scale=20.0)
+    for seed in range(5):
+        q = wide.reset(seed=seed)[0][:3]
+        assert np.all(np.abs(q) <= 2.5)
 
 
 def test_a_revolute_joint_without_a_range_has_no_limits(tmp_path):

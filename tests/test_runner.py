@@ -90,6 +90,30 @@ def test_summary_can_be_rebuilt_from_episodes_alone(tmp_path):
     assert traj["t"].shape[0] == traj["H"].shape[0] == traj["q"].shape[0] > 100
 
 
+def test_the_summary_of_an_unfinished_run_says_so(tmp_path):
+    """A run with 1 of its 2 episodes (killed after the first), and one whose lc-eval still
+    holds the directory: --summarize says which, first in each summary file."""
+    from eval.records import RunLock
+
+    out = tmp_path / "run"
+    assert _lc_eval("--env", F, "--controller", "rigid-lc", "--episodes", "2", "--env-kwargs", SHORT,
+                    "--no-floquet", "--no-plots", "--out", str(out)).returncode == 0
+    assert json.loads((out / "summary.json").read_text())["complete"] is True
+    lines = (out / "episodes.jsonl").read_text().splitlines()
+    (out / "episodes.jsonl").write_text(lines[0] + "\n")
+    proc = _lc_eval("--summarize", str(out), "--no-plots")
+    assert proc.returncode == 0 and "**Incomplete run**: 1 of the 2 episodes" in proc.stdout
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["complete"] is False and "1 of the 2 episodes" in summary["incomplete"]
+    for name in ("summary.md", "report.md"):
+        assert "**Incomplete run**" in (out / name).read_text()
+    (out / "episodes.jsonl").write_text("\n".join(lines) + "\n")
+    with RunLock(out):  # as if an lc-eval were writing
+        from eval.report import summarize_dir
+
+        assert "still writing" in summarize_dir(out, plots=False)
+
+
 def test_bootstrap_interval():
     values = list(np.random.default_rng(3).normal(1.0, 0.1, 20))
     s = stats(values)

@@ -68,12 +68,13 @@ class OrbitEvalCallback(BaseCallback):
         self._start = time.perf_counter()
 
     def _init_callback(self) -> None:
-        # a resumed run continues the evaluation schedule where it stopped
-        self._next = (self.num_timesteps // self.eval_freq + 1) * self.eval_freq
+        # a resumed run continues the evaluation schedule where it stopped: the model's own count
+        # (the callback's num_timesteps is set only once training starts)
+        self._next = (self.model.num_timesteps // self.eval_freq + 1) * self.eval_freq
 
     def _on_step(self) -> bool:
         if self.num_timesteps >= self._next:
-            self._next += self.eval_freq
+            self._next = (self.num_timesteps // self.eval_freq + 1) * self.eval_freq
             self.evaluate()
         return True
 

@@ -98,8 +98,12 @@ def main(argv: list[str] | None = None) -> int:
         print(f"lc-train: error: {err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print(f"\nlc-train: interrupted; the model so far is saved in {args.out} (extend it with --resume)",
-              file=sys.stderr)
+        if (args.out / "model.zip").exists():
+            print(f"\nlc-train: interrupted; the model so far is saved in {args.out} (extend it with --resume)",
+                  file=sys.stderr)
+        else:
+            print(f"\nlc-train: interrupted before training started; nothing to extend in {args.out}",
+                  file=sys.stderr)
         return 130
     print(f"model: {model}\nconfig: {args.out / 'config.json'}\nevaluate: lc-eval --policy {args.out}")
     return 0

@@ -89,6 +89,13 @@ class TrainConfig:
         if not isinstance(self.env_kwargs, dict) or not isinstance(self.hyperparams, dict):
             raise ValueError("env_kwargs and hyperparams must be mappings")
         _check_numeric({**DEFAULT_HYPERPARAMS[self.algo], **self.hyperparams})
+        normalize = self.hyperparams.get("normalize", False)
+        if not isinstance(normalize, bool):
+            raise ValueError(f"normalize must be true or false (a JSON/YAML boolean), got {normalize!r}")
+        for name in ("eval_freq", "eval_episodes"):
+            value = self.hyperparams.get(name)
+            if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < 1):
+                raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
         noise = self.hyperparams.get("action_noise")
         if noise is not None:
             if self.algo == "ppo":

@@ -35,7 +35,9 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNorm
 from baselines.learned import algorithm_class
 from baselines.policy_files import (
     load_model,
+    load_normalizer,
     load_replay_buffer,
+    read_replay_buffer,
     refuse_pickles,
     restore_normalizer,
     save_normalizer,
@@ -104,6 +106,11 @@ def train(config: TrainConfig, out_dir: Path, resume: bool = False, show_progres
         done = load_model(cls, out_dir / "model.zip", stored, probe.observation_space, probe.action_space,
                           device="cpu").num_timesteps
         probe.close()
+        # every file the run continues from reads, before config.json is rewritten
+        if (out_dir / "vecnormalize.npz").exists():
+            load_normalizer(out_dir / "vecnormalize.npz")
+        if (out_dir / "replay_buffer.npz").exists():
+            read_replay_buffer(out_dir / "replay_buffer.npz")
         if config.timesteps <= done:
             raise ValueError(f"--resume: the run in {out_dir} has {done} timesteps already; --timesteps "
                              f"({config.timesteps}) must be larger to extend it")

@@ -101,6 +101,7 @@ class ArmDescription:
             revolute = tuple(n for n in names if _is_revolute(full.joints[full.getJointId(n)].shortname()))
             joints = self.entry.joints if self.entry is not None else revolute
         joints = self._checked_joints(full, joints, names)
+        self._check_mimic(joints)
         locked = self._checked_locked(full, locked, joints)
         q_ref = pin.neutral(full)
         lock_ids = []
@@ -124,7 +125,13 @@ class ArmDescription:
         lower, upper = self.model.lowerPositionLimit[:n], self.model.upperPositionLimit[:n]
         # a revolute joint whose <limit> leaves out lower and upper gets [0, 0] from the URDF
         # parser: an empty range means no limits, not a joint that cannot move
-        open_range = (lower >= upper) | (lower < -1e10) | (upper > 1e10)
+        empty = (lower == 0.0) & (upper == 0.0)
+        if np.any((lower >= upper) & ~empty):
+            i = int(np.flatnonzero((lower >= upper) & ~empty)[0])
+            raise ValueError(f"robot: joint {self.joint_names[i]!r} of {self.urdf_path} has the limits lower = "
+                             f"{lower[i]:g}, upper = {upper[i]:g} rad: lower must be below upper (a joint that "
+                             f"cannot move is locked, not limited)")
+        open_range = empty | (lower < -1e10) | (upper > 1e10)
         self.lower = np.where(open_range, -np.inf, lower)
         self.upper = np.where(open_range, np.inf, upper)
         self.effort = np.where(self.model.effortLimit > 0.0, self.model.effortLimit, np.inf)[:n].copy()
@@ -170,8 +177,21 @@ class ArmDescription:
                 raise ValueError(f"locked: {name!r} is among the moving joints")
             if isinstance(value, bool) or not isinstance(value, int | float) or not np.isfinite(value):
                 raise ValueError(f"locked[{name!r}] must be a finite number, got {value!r}")
+            joint = full.joints[full.getJointId(name)]
+            lo, hi = full.lowerPositionLimit[joint.idx_q], full.upperPositionLimit[joint.idx_q]
+            if joint.nq == 1 and lo < hi and -1e10 < lo and hi < 1e10 and not lo <= value <= hi:
+                raise ValueError(f"locked[{name!r}] = {value:g} is outside the joint's limits [{lo:g}, {hi:g}] "
+                                 f"(rad or m)")
             out[name] = float(value)
         return out
+
+    def _check_mimic(self, joints: tuple[str, ...]) -> None:
+        """A ``<mimic>`` joint follows another joint; it has no motor of its own to move it."""
+        for element in ElementTree.parse(self.urdf_path).getroot().iter("joint"):
+            mimic = element.find("mimic")
+            if mimic is not None and element.get("name") in joints:
+                raise ValueError(f"joints: {element.get('name')!r} mimics {mimic.get('joint')!r} in {self.urdf_path} "
+                                 "(it moves with that joint, it has no motor of its own): lock it")
 
     def _check_chain(self) -> None:
         parents = self.model.parents
