@@ -67,7 +67,11 @@ from lc_envs.reward import LimitCycleReward
 from lc_envs.tasks import LimitCycleTask
 from lc_envs.validation import as_integer, as_vector, check_keys
 
-__all__ = ["LimitCycleEnv"]
+__all__ = ["MAX_IMAGE_SIDE", "LimitCycleEnv"]
+
+#: the largest rendered image side [pixels]: an offscreen frame is one OpenGL renderbuffer,
+#: at most 16384 pixels a side on common drivers
+MAX_IMAGE_SIDE = 16384
 
 
 class LimitCycleEnv(MujocoEnv):
@@ -96,7 +100,8 @@ class LimitCycleEnv(MujocoEnv):
         self._physics_dt = self.config.physics_dt  # None until the plant's default is read
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
-        self.width, self.height = as_integer(width, "width", low=1), as_integer(height, "height", low=1)
+        self.width, self.height = (as_integer(v, f"{name} (pixels)", low=1, high=MAX_IMAGE_SIDE)
+                                   for v, name in ((width, "width"), (height, "height")))
         source = self._plant_source()
         camera_name = resolve_camera(camera_name, self._camera_names())
         # frame_skip is fixed once the model (and its default timestep) is loaded

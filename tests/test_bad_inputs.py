@@ -243,6 +243,7 @@ def test_a_tick_that_fails_leaves_the_controller_exactly_as_before(env_id, name,
     (F, {"action_delay": 10**7}, ValueError, "action_delay must be shorter than the episode"),
     (F, {"H_d": 1e308}, ValueError, "H_d must be at most"),
     (E, {"H_d": [[0.0, 1.0], [5.0, 1e200]]}, ValueError, "H_d must be at most"),
+    (F, {"width": 100_000, "render_mode": "rgb_array"}, ValueError, r"width \(pixels\)"),
 ])
 def test_keywords_that_would_mean_something_else_are_refused(env_id, kwargs, error, match):
     with pytest.raises(error, match=match):
