@@ -175,6 +175,11 @@ class ResidualEnv(gym.Env):
         return slices
 
     @property
+    def dt(self) -> float:
+        """The agent's period [s]: ``action_repeat`` control periods of the plant."""
+        return self.action_repeat * self.plant.control_dt
+
+    @property
     def episode_steps(self) -> int:
         """Agent steps of one episode."""
         return math.ceil(self.plant.episode_steps / self.action_repeat)

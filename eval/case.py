@@ -95,3 +95,5 @@ class Scenario:
     first_seed: int = 0
     #: one figure per case with its energy, its constraint and a frame of the arm (robot scenarios)
     robot_figures: bool = False
+    #: what a reader of the table should know (a case that fails by design), printed under it
+    notes: tuple[str, ...] = ()

@@ -64,6 +64,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", action="store_true", help="keep the episodes already in DIR and run the rest")
     p.add_argument("--save-trajectories", action="store_true", help="write each episode's time series as .npz")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    p.add_argument("--gym-packages", nargs="+", default=[], metavar="MODULE",
+                   help="modules to import first (every worker too): packages that declare plants of their own "
+                        "(docs/extending.md)")
     p.add_argument("--video", action="store_true",
                    help="also write a real-time mp4 of each case's first seed to OUT/videos (needs MoviePy)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -186,6 +189,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.ray_address is not None and args.backend != "ray":
         parser.error("--ray-address names a Ray cluster for --backend ray; add --backend ray (or drop --ray-address)")
     try:
+        from lc_envs.registration import import_packages
+
+        import_packages(args.gym_packages)
         # heavy imports after argument parsing, so that --help and --list stay fast
         from eval.records import RunLock
         from eval.report import finish_run, summarize_dir
@@ -210,7 +216,7 @@ def main(argv: list[str] | None = None) -> int:
         options = RunOptions(workers=args.workers, backend=args.backend, ray_address=args.ray_address,
                              floquet=not args.no_floquet and scenario.floquet,
                              save_trajectories=args.save_trajectories,
-                             show_progress=not args.quiet)
+                             show_progress=not args.quiet, gym_packages=tuple(args.gym_packages))
         with RunLock(out_dir):
             _start_run(out_dir, scenario, seeds, argv, args.resume)
             results = run_cases(scenario.cases, seeds, out_dir, options, resume=args.resume)

@@ -143,6 +143,8 @@ def _summary_markdown(scenario: Scenario, summary, checks, ci: bool, header: boo
     parts = [f"# lc-eval: {scenario.name}", "", scenario.description, ""] if header else []
     parts += ["Mean ± std over seeds" + (" [95 % bootstrap CI]" if ci else "") + "; final window = last 20 %.", "",
              summary_table(summary, ci=ci), "", legend(summary), ""]
+    if scenario.notes:
+        parts += ["Notes:", "", *(f"- {note}" for note in scenario.notes), ""]
     phases = phase_table(summary, ci=ci)
     if phases:
         parts += ["Per phase (final 20 % of each constant-H_d segment):", "", phases, ""]

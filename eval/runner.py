@@ -39,7 +39,7 @@ from eval.metrics import episode_metrics
 from eval.records import EpisodeLog, jsonable, read_episodes
 from eval.scenarios import Case
 from eval.trajectory import Trajectory, rollout
-from lc_envs.registration import make_env
+from lc_envs.registration import import_packages, make_env
 
 __all__ = ["EpisodeResult", "RunOptions", "case_env", "check_cases", "episode_steps", "make_policy", "run_cases"]
 
@@ -57,6 +57,8 @@ class RunOptions:
     floquet: bool = True
     save_trajectories: bool = False
     show_progress: bool = True
+    #: modules every worker imports first (packages that declare plants: ``--gym-packages``)
+    gym_packages: tuple[str, ...] = ()
 
 
 @dataclass
@@ -187,10 +189,17 @@ def _save_trajectory(directory: Path, case: str, seed: int, traj: Trajectory) ->
 _progress_queue = None
 
 
-def _init_worker(parent: int, progress_queue) -> None:
+def _init_worker(parent: int, progress_queue, packages: tuple[str, ...] = ()) -> None:
     global _progress_queue
     _progress_queue = progress_queue
     _exit_with_parent(parent)
+    import_packages(packages)
+
+
+def _with_packages(packages: tuple[str, ...], fn, *args):
+    """``fn(*args)`` after importing ``packages`` (a Ray worker's first task imports them)."""
+    import_packages(packages)
+    return fn(*args)
 
 
 def _exit_with_parent(parent: int) -> None:
@@ -248,12 +257,13 @@ class _Backend:
                 except ConnectionError as err:
                     raise ValueError(f"--ray-address {options.ray_address}: {err}") from None
             self._ray = ray
-            self._remote = ray.remote(lambda fn, *args: fn(*args))
+            self._remote = ray.remote(lambda fn, *args: _with_packages(options.gym_packages, fn, *args))
         elif options.backend == "process" and options.workers > 1:
             context = get_context("spawn")
             self.progress_queue = context.SimpleQueue()
             self._pool = ProcessPoolExecutor(max_workers=options.workers, mp_context=context,
-                                             initializer=_init_worker, initargs=(os.getpid(), self.progress_queue))
+                                             initializer=_init_worker,
+                                             initargs=(os.getpid(), self.progress_queue, options.gym_packages))
         elif options.backend not in ("process", "serial"):
             raise ValueError(f"backend must be 'serial', 'process' or 'ray', got {options.backend!r}")
 

@@ -198,4 +198,8 @@ DEFAULT = Scenario(
         Case("frictionarm-friction-lc", _F, "friction-lc", _QUICK_FRICTION),
     ),
     episodes=2,
+    notes=("elasticarm-cascaded is Paper E's cascade in its default form, a PD torque loop without feedforward, "
+           "and fails by design: the loop lags the desired spring torque by about D_tau/K_tau = 16 ms, the lagging "
+           "torque does net positive work, and H settles about 66 % above H_d (docs/harness.md); with "
+           "feedforward='full' it reaches the cycle.",),
 )

@@ -20,14 +20,15 @@ are declared in :mod:`lc_envs.plants`; a new one needs a :class:`Plant` and a ca
 from __future__ import annotations
 
 import dataclasses
+import importlib
 import warnings
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import gymnasium as gym
 from gymnasium.envs.registration import load_env_creator, register, registry
 
-__all__ = ["PLANTS", "EpisodeLengthWarning", "Plant", "make_env", "make_plant", "plant_id", "plant_of",
+__all__ = ["PLANTS", "EpisodeLengthWarning", "Plant", "import_packages", "make_env", "make_plant", "plant_id", "plant_of",
            "register_plant", "residual_id"]
 
 class _EntryPoint:
@@ -134,6 +135,20 @@ def register_plant(plant: Plant) -> None:
                  max_episode_steps=plant.residual_max_episode_steps)
 
 
+def import_packages(names: Sequence[str]) -> None:
+    """Import the modules ``names`` (packages that declare plants with :func:`register_plant`,
+    as rl-zoo3's ``--gym-packages``), each once per process.
+
+    Raises:
+        ValueError: naming a module that does not import, and why.
+    """
+    for name in names:
+        try:
+            importlib.import_module(name)
+        except Exception as err:  # whatever the module raises on import is the user's to see
+            raise ValueError(f"--gym-packages: cannot import {name!r}: {type(err).__name__}: {err}") from None
+
+
 def make_plant(plant_id: str, /, **kwargs: Any) -> gym.Env:
     """The registered entry point of a plant id: its environment class with the declared
     keywords updated by ``kwargs``; warns (:class:`EpisodeLengthWarning`) when the keywords
@@ -176,7 +191,8 @@ def plant_id(env_id: str) -> str:
     for plant in PLANTS.values():
         if env_id in (plant.id, plant.residual_id):
             return plant.id
-    raise ValueError(f"{env_id!r} is not an lc_envs environment; plants: {', '.join(PLANTS)}")
+    raise ValueError(f"{env_id!r} is not an lc_envs environment; plants: {', '.join(PLANTS)} (a plant your own "
+                     f"package declares: import it first, lc-eval/lc-train --gym-packages PACKAGE)")
 
 
 def plant_of(env: gym.Env) -> Plant:

@@ -42,6 +42,8 @@ def _parser() -> argparse.ArgumentParser:
                    help="train under an imperfection condition (lc-eval --list shows them; default: nominal)")
     p.add_argument("--n-envs", type=int, default=1, help="parallel training environments (default: 1)")
     p.add_argument("--resume", action="store_true", help="extend the run in --out to --timesteps")
+    p.add_argument("--gym-packages", nargs="+", default=[], metavar="MODULE",
+                   help="modules to import first: packages that declare plants of their own (docs/extending.md)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
 
@@ -79,6 +81,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.base is not None:
         env_kwargs["base"] = args.base
     try:
+        from lc_envs.registration import import_packages
+
+        import_packages(args.gym_packages)
         if args.condition is not None:
             from baselines.conditions import get_condition
 
@@ -89,7 +94,7 @@ def main(argv: list[str] | None = None) -> int:
         from train.run import train
 
         config = TrainConfig(args.env, args.timesteps, args.algo, args.seed, env_kwargs, _hyperparams(args.hyperparams),
-                             args.n_envs)
+                             args.n_envs, tuple(args.gym_packages))
         model = train(config, args.out, args.resume, show_progress=not args.quiet)
     except ModuleNotFoundError as err:  # the CLI's optional dependencies
         print(f"lc-train: error: {err.name} is not installed; pip install 'lc-envs[rl]'", file=sys.stderr)

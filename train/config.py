@@ -66,6 +66,7 @@ class TrainConfig:
         env_kwargs: plant and residual-wrapper keywords (``base`` among them).
         hyperparams: SB3 arguments and :data:`RUN_KEYS`, over the algorithm's defaults.
         n_envs: parallel training environments (subprocesses when > 1).
+        gym_packages: modules imported first in every process (packages that declare plants).
     """
 
     env_id: str
@@ -75,8 +76,12 @@ class TrainConfig:
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     hyperparams: dict[str, Any] = field(default_factory=dict)
     n_envs: int = 1
+    gym_packages: tuple[str, ...] = ()
 
     def __post_init__(self):
+        from lc_envs.registration import import_packages
+
+        import_packages(self.gym_packages)
         object.__setattr__(self, "env_id", residual_id(self.env_id))
         if self.algo not in ALGORITHMS:
             raise ValueError(f"algo must be one of {ALGORITHMS}, got {self.algo!r}")

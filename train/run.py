@@ -44,7 +44,7 @@ from baselines.policy_files import (
     save_replay_buffer,
 )
 from eval.records import versions
-from lc_envs.registration import make_env
+from lc_envs.registration import import_packages, make_env
 from train.callbacks import OrbitEvalCallback, ProgressBar
 from train.config import TrainConfig
 
@@ -127,7 +127,8 @@ def train(config: TrainConfig, out_dir: Path, resume: bool = False, show_progres
 
     vec_cls = SubprocVecEnv if config.n_envs > 1 else DummyVecEnv
     vec_kwargs = {"start_method": "spawn"} if config.n_envs > 1 else None
-    venv = make_vec_env(functools.partial(make_env, config.env_id), n_envs=config.n_envs, seed=config.seed,
+    venv = make_vec_env(functools.partial(_make_env, config.gym_packages, config.env_id), n_envs=config.n_envs,
+                        seed=config.seed,
                         env_kwargs=config.env_kwargs,
                         vec_env_cls=vec_cls, vec_env_kwargs=vec_kwargs)
     normalizer = None
@@ -157,12 +158,19 @@ def train(config: TrainConfig, out_dir: Path, resume: bool = False, show_progres
                           config.eval_episodes, normalizer, best=_best_so_far(out_dir) if resume else np.inf),
     ])
     try:
-        model.learn(total_timesteps=remaining, callback=callbacks, reset_num_timesteps=not resume,
+        # log_interval=1: SB3's rollout/ curves from the first episode (its default waits for four)
+        model.learn(total_timesteps=remaining, callback=callbacks, reset_num_timesteps=not resume, log_interval=1,
                     tb_log_name=config.algo, progress_bar=False)
     finally:  # an interrupted run is saved too, so that --resume can extend it
         _save(model, normalizer, out_dir)
         venv.close()
     return out_dir / "model.zip"
+
+
+def _make_env(packages: tuple[str, ...], env_id: str, **kwargs):
+    """``make_env`` after importing ``packages`` (a subprocess environment imports them itself)."""
+    import_packages(packages)
+    return make_env(env_id, **kwargs)
 
 
 def _save(model, normalizer, out_dir: Path) -> None:
