@@ -399,8 +399,8 @@ class ZeroResidual:
 
 
 #: ResidualEnv's keywords (every other keyword of a residual id goes to the plant)
-_RESIDUAL_KEYS = ("base", "scale", "mode", "action_repeat", "base_kwargs", "base_state", "base_randomization",
-                  "mode_kwargs", "plant_randomization")
+RESIDUAL_KEYS = ("base", "scale", "mode", "action_repeat", "base_kwargs", "base_state", "base_randomization",
+                 "mode_kwargs", "plant_randomization")
 #: the residual ids' defaults, sized for learning: 10 s episodes from seeded random starts,
 #: the agent acting every 10 control ticks (100 Hz): 1000 agent steps per episode
 RESIDUAL_DEFAULTS = {"episode_seconds": 10.0, "initial_state": "random", "action_repeat": 10}
@@ -418,7 +418,7 @@ def make_residual_env(plant_id: str, /, **kwargs: Any) -> ResidualEnv:
     """
     declaration = PLANTS[plant_id]
     kwargs = {**RESIDUAL_DEFAULTS, **kwargs}
-    options = {k: kwargs.pop(k) for k in list(kwargs) if k in _RESIDUAL_KEYS}
+    options = {k: kwargs.pop(k) for k in list(kwargs) if k in RESIDUAL_KEYS}
     mode = make_mode(options.pop("mode", "torque"), **(options.pop("mode_kwargs", None) or {}))
     base = options.pop("base", declaration.residual_base)
     # the outer gym.make checks the residual environment and applies the residual id's TimeLimit

@@ -97,3 +97,6 @@ class Scenario:
     robot_figures: bool = False
     #: what a reader of the table should know (a case that fails by design), printed under it
     notes: tuple[str, ...] = ()
+    #: (case, the case it is compared with): the summary gives the per-start ratios of each
+    #: case's energy error to that of its reference (a residual policy and its base)
+    references: tuple[tuple[str, str], ...] = ()

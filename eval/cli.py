@@ -124,6 +124,14 @@ def _adhoc_scenario(args, parser) -> Scenario:
         parser.error("--env needs at least one --controller")
     if args.env:
         plant_id(args.env)  # an lc_envs id, or ValueError naming the accepted ones
+    elif args.controller:  # beside a policy: on its plant, with the plant keywords it was trained with
+        from baselines.learned import read_config
+        from baselines.residual import RESIDUAL_KEYS
+
+        config = read_config(args.policy[0])
+        args.env = plant_id(config["env_id"])
+        trained = {k: v for k, v in config["env_kwargs"].items() if k not in RESIDUAL_KEYS}
+        args.env_kwargs = json.dumps({**trained, **_json_arg(parser, args.env_kwargs, "--env-kwargs")})
     env_kwargs = _json_arg(parser, args.env_kwargs, "--env-kwargs")
     env_kwargs.setdefault("initial_state", "random")
     ctrl_kwargs = _json_arg(parser, args.controller_kwargs, "--controller-kwargs")
@@ -143,6 +151,7 @@ def _adhoc_scenario(args, parser) -> Scenario:
         env_kwargs, ctrl_kwargs = {**env_kwargs, **condition.env_kwargs}, {**ctrl_kwargs, **condition.controller_kwargs}
     label = None if condition is None else condition.name
     cases = [Case(name, args.env, name, env_kwargs, ctrl_kwargs, condition=label) for name in args.controller]
+    references: list[tuple[str, str]] = []
     for directory in args.policy:
         from baselines.learned import read_config
 
@@ -158,8 +167,33 @@ def _adhoc_scenario(args, parser) -> Scenario:
         name = directory.name if directory.name not in names else f"{directory.name}-{len(cases)}"
         cases.append(Case(name, config["env_id"], f"{config['algo']}+{config['base']}", policy_kwargs,
                           policy_dir=str(directory), condition=label))
+        comparison = _comparison_cases(name, config, policy_kwargs, label)
+        cases += comparison
+        references += [(c.name, comparison[0].name) for c in (cases[-len(comparison) - 1], *comparison[1:])]
     what = [args.env] if args.env else []
-    return Scenario(name="adhoc", description=", ".join(what + [c.name for c in cases]), cases=tuple(cases))
+    return Scenario(name="adhoc", description=", ".join(what + [c.name for c in cases]), cases=tuple(cases),
+                    references=tuple(references))
+
+
+def _comparison_cases(name: str, config: dict, policy_kwargs: dict, condition: str | None) -> list[Case]:
+    """What a residual policy is judged against, in its own residual environment on the same
+    starts: its base alone (the zero residual), the base with its model adapted where the base
+    does not adapt already, and the hand-written rule of its mode (baselines.rules); the base
+    first. None for a policy learned without a base."""
+    from baselines.registry import ADAPTATION_SUFFIX
+    from baselines.rules import RULES
+
+    base = config["base"]
+    if base in (None, "none"):
+        return []
+    cases = [Case(f"{name}:base", config["env_id"], "zero-residual", policy_kwargs, condition=condition)]
+    if not base.endswith(ADAPTATION_SUFFIX):
+        cases.append(Case(f"{name}:base{ADAPTATION_SUFFIX}", config["env_id"], "zero-residual",
+                          {**policy_kwargs, "base": base + ADAPTATION_SUFFIX}, condition=condition))
+    mode = policy_kwargs.get("mode", "torque")
+    cases += [Case(f"{name}:{rule}", config["env_id"], rule, policy_kwargs, condition=condition)
+              for rule, cls in RULES.items() if mode in cls.modes]
+    return cases
 
 
 def _start_run(out_dir: Path, scenario: Scenario, seeds: list[int], argv, resume: bool) -> None:
@@ -182,8 +216,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.list:
         print(_list())
         return 0
-    if args.env is None and args.controller:
-        parser.error("--controller needs --env")
+    if args.env is None and args.controller and not args.policy:
+        parser.error("--controller needs --env (or a --policy, on whose plant it then runs)")
     if args.workers < 1:
         parser.error("--workers must be >= 1")
     if args.ray_address is not None and args.backend != "ray":

@@ -75,6 +75,27 @@ def _scenario_from_info(info: dict[str, Any], path: Path) -> Scenario:
     return Scenario(name=info["scenario"], description=info.get("description", ""), cases=cases)
 
 
+def reference_table(records: list[dict], references) -> str:
+    """Markdown table: each case's energy error against its reference's, start by start (the
+    ratio's mean, least and largest over the starts both ran; "–" where either is null)."""
+    energy = {(r["case"], r["seed"]): r["metrics"].get("energy_rmse") for r in records}
+    lines = ["Energy error against the reference, start by start (ratio = case / reference; below 1: better):", "",
+             "| case | reference | energy_rmse (mean) | reference's | ratio mean (min–max) | starts |",
+             "|---|---|---|---|---|---|"]
+    for case, reference in references:
+        pairs = [(energy[key], energy.get((reference, key[1]))) for key in energy if key[0] == case]
+        pairs = [(a, b) for a, b in pairs if a is not None and b]
+        ratios = [a / b for a, b in pairs]
+        cell = "–" if not ratios else f"{np.mean(ratios):.3g} ({min(ratios):.3g}–{max(ratios):.3g})"
+        own, ref = (np.mean(x) if pairs else None for x in zip(*pairs, strict=True)) if pairs else (None, None)
+        lines.append(f"| {case} | {reference} | {_g(own)} | {_g(ref)} | {cell} | {len(ratios)} |")
+    return "\n".join(lines)
+
+
+def _g(value) -> str:
+    return "–" if value is None else f"{value:.3g}"
+
+
 def load_trajectory(path: Path) -> Trajectory:
     """A trajectory saved with ``--save-trajectories`` (time series only)."""
     data = np.load(path)
@@ -96,6 +117,8 @@ def finish_run(scenario: Scenario, results: list[EpisodeResult], out_dir: Path, 
         {"scenario": scenario.name, "description": scenario.description, "complete": incomplete is None,
          "incomplete": incomplete, "cases": summary, "checks": checks}), indent=2))
     text = _summary_markdown(scenario, summary, checks, ci=False)
+    if scenario.references:
+        text += "\n" + reference_table(records, scenario.references) + "\n"
     if incomplete is not None:
         text = f"**Incomplete run**: {incomplete}\n\n{text}"
     (out_dir / "summary.md").write_text(text)
@@ -145,6 +168,7 @@ def _summary_markdown(scenario: Scenario, summary, checks, ci: bool, header: boo
              summary_table(summary, ci=ci), "", legend(summary), ""]
     if scenario.notes:
         parts += ["Notes:", "", *(f"- {note}" for note in scenario.notes), ""]
+
     phases = phase_table(summary, ci=ci)
     if phases:
         parts += ["Per phase (final 20 % of each constant-H_d segment):", "", phases, ""]

@@ -5,8 +5,11 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 from eval.metrics import METRIC_NAMES
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def _run(*args, cwd=None):
@@ -98,3 +101,22 @@ def test_plant_side_conditions_and_rules_run_through_lc_eval_and_lc_train(tmp_pa
                      "--hyperparams", str(hyperparams), "--quiet"]) == 0
     config = json.loads((run / "config.json").read_text())
     assert config["env_kwargs"]["link_coulomb_friction"] == 0.2
+
+
+def test_a_policy_runs_beside_its_base_its_rule_and_given_controllers(tmp_path):
+    """lc-eval --policy DIR: the policy, its base alone (its model adapted already), the
+    hand-written rule of its mode, on the same starts, with the ratios to the base; a
+    --controller runs beside them on the policy's plant."""
+    out = tmp_path / "run"
+    proc = subprocess.run([sys.executable, "-m", "eval.cli", "--policy", "eval/policies/friction-lc-residual",
+                           "--controller", "friction-lc", "--episodes", "1", "--env-kwargs", '{"episode_seconds": 1.0}',
+                           "--no-floquet", "--no-plots", "--quiet", "--out", str(out)],
+                          capture_output=True, text=True, timeout=600, cwd=ROOT)
+    assert proc.returncode == 0, proc.stderr
+    records = {json.loads(line)["case"]: json.loads(line) for line in (out / "episodes.jsonl").read_text().splitlines()}
+    assert set(records) == {"friction-lc", "friction-lc-residual", "friction-lc-residual:base",
+                            "friction-lc-residual:push-sign-v"}
+    assert records["friction-lc"]["env"] == "lc_envs/FrictionArm-v0"
+    assert records["friction-lc-residual:base"]["controller"] == "zero-residual"
+    assert "| friction-lc-residual | friction-lc-residual:base |" in proc.stdout
+    assert "| friction-lc-residual:push-sign-v | friction-lc-residual:base |" in proc.stdout
