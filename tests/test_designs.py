@@ -111,3 +111,20 @@ def test_a_design_comparison_records_design_and_condition_and_draws_its_bars(tmp
     assert {(r["design"], r["condition"]) for r in records} == {(c.design, c.condition) for c in cases}
     assert (tmp_path / "plots" / "designs.png").stat().st_size > 10_000
     assert "plots/designs.png" in (tmp_path / "report.md").read_text()
+
+
+def test_the_design_tables_give_each_design_its_ratio_to_its_base_start_by_start(tmp_path):
+    from eval.design_tables import design_tables
+
+    rows = []
+    for seed, (base, adapted) in enumerate([(0.2, 0.02), (0.1, 0.05)]):
+        for design, energy in (("friction-lc", base), ("friction-lc+adaptation", adapted)):
+            rows.append({"case": f"{design}@nominal", "seed": seed, "design": design, "condition": "nominal",
+                         "env": "lc_envs/FrictionArm-v0", "controller": design,
+                         "metrics": {"diverged": False, "energy_rmse": energy, "constraint_rmse": 1e-3,
+                                     "cycle_reached": 1.0, "floquet_max": None}})
+    (tmp_path / "episodes.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    table = design_tables(tmp_path)
+    assert "| friction-lc | 0.15 |" in table
+    assert "| friction-lc+adaptation | 0.035 [0.1–0.5×] |" in table  # 0.02/0.2 and 0.05/0.1
+    assert "| friction-lc+adaptation | 2 |" in table
