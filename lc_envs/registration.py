@@ -31,6 +31,10 @@ from gymnasium.envs.registration import load_env_creator, register, registry
 __all__ = ["PLANTS", "EpisodeLengthWarning", "Plant", "import_packages", "make_env", "make_plant", "plant_id", "plant_of",
            "register_plant", "residual_id"]
 
+#: the residual ids' entry point, in the layer above (found by name, as Gymnasium does)
+_RESIDUAL_ENTRY_POINT = "baselines.residual:make_residual_env"
+
+
 class _EntryPoint:
     """The entry point of one registered id: its plant fixed, so that no keyword of gym.make
     can name another plant (a ``plant_id`` given there is an unknown keyword of the plant)."""
@@ -40,9 +44,7 @@ class _EntryPoint:
 
     def __call__(self, **kwargs: Any) -> gym.Env:
         if self.residual:
-            from baselines.residual import make_residual_env
-
-            return make_residual_env(self.plant_id, **kwargs)
+            return load_env_creator(_RESIDUAL_ENTRY_POINT)(self.plant_id, **kwargs)
         return make_plant(self.plant_id, **kwargs)
 
     def __repr__(self) -> str:
