@@ -30,11 +30,16 @@ def _g(value: float) -> str:
     return f"{value:.3g}"
 
 
-def design_tables(out_dir: Path) -> str:
-    """The markdown table of the run in ``out_dir`` (its ``episodes.jsonl``)."""
-    records = [r for r in read_episodes(Path(out_dir) / "episodes.jsonl") if r.get("design") and r.get("condition")]
+def design_tables(out_dir: Path, plant: str | None = None) -> str:
+    """The markdown table of the run in ``out_dir`` (its ``episodes.jsonl``), of one plant's
+    designs (its plant and residual ids) if ``plant`` is given."""
+    from lc_envs.registration import plant_id
+
+    records = [r for r in read_episodes(Path(out_dir) / "episodes.jsonl") if r.get("design") and r.get("condition")
+               and (plant is None or plant_id(r["env"]) == plant)]
     if not records:
-        raise ValueError(f"{out_dir} holds no episode of a design comparison (records with design and condition)")
+        raise ValueError(f"{out_dir} holds no episode of a design comparison (records with design and condition)"
+                         + ("" if plant is None else f" of {plant}"))
     designs = list(dict.fromkeys(r["design"] for r in records))
     conditions = list(dict.fromkeys(r["condition"] for r in records))
     value = defaultdict(dict)  # (metric, design, condition) -> {seed: value}
@@ -79,8 +84,12 @@ def design_tables(out_dir: Path) -> str:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m eval.design_tables", description=__doc__.splitlines()[0])
     parser.add_argument("run_dir", type=Path, help="the output directory of lc-eval --scenario designs-...")
+    parser.add_argument("--plant", default=None, help="only this plant id's designs (designs-robots holds two)")
     args = parser.parse_args(argv)
-    print(design_tables(args.run_dir))
+    try:
+        print(design_tables(args.run_dir, args.plant))
+    except ValueError as err:
+        parser.error(str(err))
     return 0
 
 
