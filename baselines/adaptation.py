@@ -75,14 +75,19 @@ rigid body (:func:`physically_consistent`) of a mass within SCALE_BOUNDS of the 
 rest the balance says nothing (no motion, no work), and the estimate stays where it is.
 
 **The test of fit: the model moves only while it explains the balance better.** Before a
-window enters the estimate, both the candidate and the prior predict its work, each with the
-friction the earlier windows give it; the squared errors add up in ``score``. The controller
-takes the candidate while its sum is at most the prior's, else the prior: a prequential
+window enters the estimate, each model on offer predicts its work, each with the friction the
+earlier windows give it; the squared errors add up in ``score``. The models are nested: the
+candidate of the whole class, with a payload in it the candidate of link scales alone (the
+same windows, the payload held at zero, its own determined directions), and the prior. The
+controller takes the one whose sum is the least (ties to the larger class): a prequential
 comparison, each window predicted by a model fitted without it, so that a class that does
-not explain the measured balance (or an estimate fitted to noise) loses to the prior and
-never drives the arm. It tests the balance, not the control: a model that predicts the
-energy better can still regulate worse where the balance does not see what the law needs
-(below).
+not explain the measured balance (or an estimate fitted to noise) loses to a smaller one and
+never drives the arm. The nesting matters where a larger class is not needed: under a common
+mass error of the Panda's model (+20 %) the payload's ten parameters take part of the last
+links' error and leave the others at the prior (0.070 J against 0.112 unadapted, start 20000),
+where link scales alone predict the windows 17× better and reach 0.00045 J. It tests the
+balance, not the control: a model that predicts the energy better can still regulate worse
+where the balance does not see what the law needs (below).
 
 **What the class cannot represent, and what the balance cannot see** (measured in
 docs/designs.md). Link scales hold a uniform mass error, or one per link, exactly; the
@@ -173,8 +178,9 @@ class EnergyBalanceEstimator:
     """
 
     #: the arrays of the estimator's state
-    state_keys = ("gram", "moment", "work_sq", "estimate", "candidate", "applied", "score", "windows", "phase",
-                  "started", "work", "viscous", "coulomb", "energy_start", "block_energy", "q", "qdot", "tau")
+    state_keys = ("gram", "moment", "work_sq", "estimate", "candidate", "candidate_links", "applied", "score",
+                  "windows", "phase", "started", "work", "viscous", "coulomb", "energy_start", "block_energy", "q",
+                  "qdot", "tau")
 
     def __init__(self, prior: RigidBodyModel, dt: float, window: int, blend: int, prior_std: float,
                  noise_std: float, threshold: float, friction: bool, payload_std: float = 0.0,
@@ -207,6 +213,10 @@ class EnergyBalanceEstimator:
         covariance[:n, :n] += prior_std ** 2  # the common scale of all links
         self._prior_precision = np.linalg.inv(covariance)
         self._prior_mean = np.concatenate([np.ones(n), np.zeros(size - n)])
+        #: the parameters of the link scales' class (the payload held at zero): the prior's
+        #: precision is block diagonal in links, payload and friction, so its block is that
+        #: class's prior
+        self._links = np.concatenate([np.arange(n), np.arange(self.k, size)])
         self._noise_floor = float(noise_std) ** 2
         self._threshold = float(threshold)
         self.reset()
@@ -246,7 +256,10 @@ class EnergyBalanceEstimator:
         self.gram, self.moment, self.work_sq = np.zeros((size, size)), np.zeros(size), np.zeros(1)
         self.estimate = self._prior_mean.copy()
         self.candidate, self.applied = self._prior_mean[:self.k].copy(), self._prior_mean[:self.k].copy()
-        self.score = np.zeros(2)  # squared prediction errors of the candidate and of the prior
+        self.candidate_links = self._prior_mean[:self.k].copy()  # the link scales' class (== candidate without payload)
+        # squared prediction errors of the models on offer: the candidate, the link scales' candidate
+        # (with a payload in the class), the prior
+        self.score = np.zeros(3 if self.payload else 2)
         self.windows = np.zeros(1)
         # slot 0: the window whose weight falls in the current boundary block, slot 1: the one
         # whose weight rises (and stays 1 after the block)
@@ -350,10 +363,11 @@ class EnergyBalanceEstimator:
         """Add one window's balance to the estimate; the link parameters the model takes next."""
         row = np.concatenate([delta, -viscous, -coulomb]) if self.friction else delta
         k, prior = self.k, self._prior_mean
-        # the test of fit, before the window enters the estimate: how well the candidate and the
-        # prior (each with the friction the windows so far give it) predict this window's work
+        # the test of fit, before the window enters the estimate: how well each model on offer
+        # (each with the friction the windows so far give it) predicts this window's work
+        offers = self._offers()
         self.score = self.score + np.square([row[:k].dot(x) + row[k:].dot(self._friction_given(x)) - work
-                                             for x in (self.candidate, prior[:k])])
+                                             for x in offers])
         self.gram = self.gram + np.outer(row, row)
         self.moment = self.moment + work * row
         self.windows = self.windows + 1.0
@@ -364,18 +378,36 @@ class EnergyBalanceEstimator:
         covariance = np.linalg.inv(self._prior_precision + weight * self.gram)
         estimate = covariance.dot(self._prior_precision.dot(prior) + weight * self.moment)
         self.estimate = estimate
-        # only the combinations the windows have determined move the model: the eigen-directions
-        # of the model parameters' posterior covariance (in units of the link scales' prior
-        # deviation) whose standard deviation is below the threshold; the others stay at the prior
-        unit = self._unit
-        values, vectors = np.linalg.eigh(covariance[:k, :k] / np.outer(unit, unit))
-        known = vectors[:, values < self._threshold ** 2]
-        self.candidate = self._bounded(prior[:k] + unit * known.dot(known.T.dot((estimate[:k] - prior[:k]) / unit)))
-        # the model the controller takes: the candidate while it has predicted the windows at least
-        # as well as the prior, else the prior (a class that does not explain the balance, or
-        # an estimate not yet settled, never drives the arm)
-        self.applied = self.candidate.copy() if self.score[0] <= self.score[1] else prior[:k].copy()
+        self.candidate = self._bounded(self._determined(estimate[:k], covariance[:k, :k], self._unit))
+        if self.payload:  # the same windows in the link scales' class
+            links, n = self._links, self.n
+            cov = np.linalg.inv(self._prior_precision[np.ix_(links, links)] + weight * self.gram[np.ix_(links, links)])
+            est = cov.dot(self._prior_precision[np.ix_(links, links)].dot(prior[links]) + weight * self.moment[links])
+            scales = np.clip(self._determined(est[:n], cov[:n, :n], self._unit[:n]), *SCALE_BOUNDS)
+            self.candidate_links = np.concatenate([scales, np.zeros(k - n)])
+        else:
+            self.candidate_links = self.candidate.copy()
+        # the model the controller takes: the one that has predicted the windows best (ties to the
+        # larger class; a class that does not explain the balance, or an estimate not yet settled,
+        # never drives the arm)
+        self.applied = self._offers()[int(np.argmin(self.score))].copy()
         return self.link_parameters()
+
+    def _offers(self) -> list[np.ndarray]:
+        """The models on offer, in the order of ``score``: the candidate, the link scales'
+        candidate (with a payload in the class), the prior."""
+        prior = self._prior_mean[:self.k]
+        return [self.candidate, self.candidate_links, prior] if self.payload else [self.candidate, prior]
+
+    def _determined(self, estimate: np.ndarray, covariance: np.ndarray, unit: np.ndarray) -> np.ndarray:
+        """The prior moved by the estimate only along the combinations the windows have
+        determined: the eigen-directions of the model parameters' posterior covariance (in
+        units of the link scales' prior deviation) whose standard deviation is below the
+        threshold; along the others it stays."""
+        prior = self._prior_mean[:len(estimate)]
+        values, vectors = np.linalg.eigh(covariance / np.outer(unit, unit))
+        known = vectors[:, values < self._threshold ** 2]
+        return prior + unit * known.dot(known.T.dot((estimate - prior) / unit))
 
     def _weight(self) -> float:
         """1/σ_b²: the inverse of the balance's noise, the mean square residual of every window at

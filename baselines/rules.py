@@ -21,6 +21,13 @@ from it with its own model: the observation contract), and has the interface of 
   deficit (friction it does not model, a torque loop that lags), the integral raises the
   target until H_base = H_d. What it cannot see is an error of the model itself: H_base is
   the model's energy, the plant's true energy is not measured.
+- ``push_target-sign-v-integral`` (mode ``push_target``): both of the above, the push a[0] =
+  sign(v) and the target a[1] the integral of the base's deficit. The gated push is a
+  proportional law with a dead band: where the push is what makes up for a loss the base
+  leaves (friction it has not learned), it acts only through a deficit, and the motion
+  settles with one (the base's model 7 % below H_d under twice the friction, friction-lc
+  without its adaptation: tests/test_rules.py). The integral raises the target until the
+  base's model measures H_d on the mean, and the gate opens where the motion needs it.
 """
 
 from __future__ import annotations
@@ -31,7 +38,7 @@ from typing import ClassVar
 import gymnasium as gym
 import numpy as np
 
-__all__ = ["INTEGRAL_TIME", "RULES", "EnergyIntegral", "ResidualRule", "SignPush"]
+__all__ = ["INTEGRAL_TIME", "RULES", "EnergyIntegral", "ResidualRule", "SignPush", "SignPushIntegral"]
 
 #: the integral time T_i [s] of ``link_target-integral``: a 10 % deficit moves the target 10 %
 #: in one second (the base's energy loop settles in about that time on ElasticArm)
@@ -128,5 +135,18 @@ class EnergyIntegral(ResidualRule):
         self.shift = float(state["shift"])
 
 
+class SignPushIntegral(EnergyIntegral):
+    """``push_target-sign-v-integral``: the push of ``push-sign-v`` and the target of
+    ``link_target-integral`` (module docstring)."""
+
+    name = "push_target-sign-v-integral"
+    modes = ("push_target",)
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        action = super().act(obs)
+        action[0] = -1.0 if obs[self._slices["v"].start] < 0.0 else 1.0
+        return action
+
+
 #: rule name -> class
-RULES: dict[str, type[ResidualRule]] = {cls.name: cls for cls in (SignPush, EnergyIntegral)}
+RULES: dict[str, type[ResidualRule]] = {cls.name: cls for cls in (SignPush, EnergyIntegral, SignPushIntegral)}

@@ -11,6 +11,7 @@ import lc_envs  # noqa: F401
 from baselines import make_controller
 from baselines.adaptation import EnergyBalanceEstimator, physically_consistent
 from baselines.conditions import get_condition
+from lc_envs.robots import collection_root
 
 
 def _run(env_id: str, controller: str, seed: int, seconds: float, env_kwargs: dict | None = None, **kwargs):
@@ -231,3 +232,33 @@ def test_adaptation_names_and_options():
         make_controller("friction-lc+adaptation", env, adaptation_window=0.0)
     with pytest.raises(ValueError, match="unknown controller"):
         make_controller("nothing+adaptation", env)
+
+
+_nested_offers = EnergyBalanceEstimator._offers
+
+
+def _largest_class_only(self):
+    """The test of fit without the nested classes: the whole class's candidate or the prior."""
+    offers = _nested_offers(self)
+    return [offers[0], offers[0], offers[-1]] if self.payload else offers
+
+
+def test_the_fit_test_prefers_link_scales_where_a_payload_is_not_needed(monkeypatch):
+    """The Panda with its model's masses +20 % (a common scale, inside the link scales' class),
+    the payload in the class (the robots' default): the applied model is the offer that has
+    predicted the windows best, and that is the link scales' candidate, which brings the energy
+    error of the last second below 0.5 % of H_d. Offering only the whole class's candidate
+    (the payload taking part of the last links' error) or the prior stays above 2 %."""
+    if collection_root() is None:
+        pytest.skip("example-robot-data is not installed")
+    env_kwargs = {"robot": "panda"}
+    h_d = gym.make("lc_envs/Arm-v0", **env_kwargs).unwrapped.task.schedule(0.0)
+    nested = _run("lc_envs/Arm-v0", "friction-lc+adaptation", 20000, 6.0, env_kwargs, model_mass_scale=1.2)
+    est = nested[2].adaptation
+    assert est.payload and int(np.argmin(est.score)) == 1
+    np.testing.assert_array_equal(est.applied, est.candidate_links)
+    assert est.score[1] < est.score[0] and est.score[1] < est.score[2]
+    assert nested[0] < 0.005 * h_d
+    monkeypatch.setattr(EnergyBalanceEstimator, "_offers", _largest_class_only)
+    largest = _run("lc_envs/Arm-v0", "friction-lc+adaptation", 20000, 6.0, env_kwargs, model_mass_scale=1.2)
+    assert largest[0] > 0.02 * h_d

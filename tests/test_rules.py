@@ -7,6 +7,9 @@ rule (the opposite sign) fails the same check.
 - ``link_target-integral``: under link friction elastic-lc's proportional energy loop leaves a
   steady deficit; the integral of the base's own deficit raises its target and removes most
   of it, the opposite integral makes it larger.
+- ``push_target-sign-v-integral``: under twice the friction the gated push holds friction-lc's
+  model below H_d (the dead band); the integral on the target removes most of that deficit,
+  the opposite integral makes it larger.
 """
 
 from __future__ import annotations
@@ -17,7 +20,7 @@ import pytest
 
 import lc_envs  # noqa: F401
 from baselines.protocol import make_policy, policy_names
-from baselines.rules import RULES, EnergyIntegral, SignPush
+from baselines.rules import RULES, EnergyIntegral, SignPush, SignPushIntegral
 
 
 class _PushAgainst(SignPush):
@@ -92,3 +95,35 @@ def test_energy_integral_state_round_trips():
     rule.load_state_dict(state)
     np.testing.assert_array_equal(rule.act(obs), after)
     assert after[-1] != 0.0 and np.all(after[:-1] == 0.0)
+
+
+class _SignPushIntegralOfSurplus(SignPushIntegral):
+    name = "push_target-sign-v-integral-of-surplus"
+
+    def __init__(self, env):
+        super().__init__(env)
+        self._gain = -self._gain
+
+
+def _mean_base_error(env, policy, seconds: float = 6.0, seed: int = 3) -> float:
+    """The base's own energy error H̃_base [J] (the observation side) on the mean over the last second."""
+    obs, _ = env.reset(seed=seed)
+    policy.reset(obs)
+    index = env.unwrapped.obs_slices["H_tilde_base"].start
+    steps = int(round(seconds / (env.unwrapped.action_repeat * env.unwrapped.plant.control_dt)))
+    tail = []
+    for k in range(steps):
+        obs, *_ = env.step(policy.act(obs))
+        if k >= steps - steps // int(seconds):
+            tail.append(obs[index])
+    return float(np.mean(tail))
+
+
+def test_sign_push_integral_removes_the_deficit_the_gate_leaves():
+    env = gym.make("lc_envs/FrictionArmResidual-v0", base="friction-lc", mode="push_target", scale=2.0,
+                   viscous_friction=0.5, coulomb_friction=0.5, episode_seconds=6.0)
+    h_d = env.unwrapped.plant.task.schedule(0.0)
+    push = _mean_base_error(env, SignPush(env))  # the target unshifted: the gated push alone
+    assert push < -0.03 * h_d  # the dead band's deficit
+    assert abs(_mean_base_error(env, make_policy("push_target-sign-v-integral", env))) < 0.5 * abs(push)
+    assert _mean_base_error(env, _SignPushIntegralOfSurplus(env)) < 2.0 * push
