@@ -18,10 +18,12 @@ from gymnasium.utils.env_checker import check_env
 import lc_envs  # noqa: F401
 from baselines import make_controller
 from lc_envs.plants import ARM, ELASTIC_JOINT_ARM
-from lc_envs.robots import CATALOGUE, collection_root
+from lc_envs.robots import CATALOGUE, collection_root, mjcf
+from lc_envs.robots.description import ArmDescription
 
 HERE = os.path.dirname(__file__)
 THREE_LINK = os.path.join(HERE, "data", "three_link.urdf")
+_read_shapes = ArmDescription._read_shapes
 needs_collection = pytest.mark.skipif(collection_root() is None, reason="example-robot-data is not installed")
 
 
@@ -186,6 +188,31 @@ def test_meshes_resolve_or_fall_back_to_capsules(tmp_path):
     with pytest.warns(UserWarning, match="drawing capsules"):
         fallback = make(ARM, robot=str(urdf)).unwrapped
     assert fallback.model.nmesh == 0
+
+
+@needs_collection
+def test_a_robot_with_collada_visuals_is_drawn_with_its_collision_meshes(monkeypatch):
+    """The Panda's visual meshes are Collada, which MuJoCo cannot read: every body, the fixed
+    base included, is drawn with its STL collision meshes, none as capsules; the floor is at the
+    base's foot (z = 0); the elastic variant's rotors are hidden (geom group 3). Without the
+    collision meshes the links fall back to capsules and the base is not drawn."""
+    for env_id in (ARM, ELASTIC_JOINT_ARM):
+        env = make(env_id, robot="panda").unwrapped
+        model = env.model
+        meshes = model.geom_type == mujoco.mjtGeom.mjGEOM_MESH
+        drawn_bodies = set(model.geom_bodyid[meshes])
+        links = {model.body(name).id for name in env.arm.link_names}
+        assert {0} | links <= drawn_bodies
+        assert not np.any(model.geom_type == mujoco.mjtGeom.mjGEOM_CAPSULE)
+        assert model.geom("floor").pos[2] == 0.0
+        rotors = [model.body(mjcf.rotor_joint(j)).id for j in env.link_joints] if env_id == ELASTIC_JOINT_ARM else []
+        assert len(rotors) == (7 if env_id == ELASTIC_JOINT_ARM else 0)
+        assert all(model.geom_group[model.geom_bodyid == b].min() == mjcf.ROTOR_GROUP for b in rotors)
+    monkeypatch.setattr(ArmDescription, "_read_shapes", lambda self, element: (
+        () if element == "collision" else _read_shapes(self, element)))
+    model = make(ARM, robot="panda").unwrapped.model
+    assert np.any(model.geom_type == mujoco.mjtGeom.mjGEOM_CAPSULE) and 0 not in set(model.geom_bodyid[
+        model.geom_type == mujoco.mjtGeom.mjGEOM_MESH])
 
 
 def test_a_copy_continues_like_the_original():

@@ -7,8 +7,9 @@ base, a serial chain of revolute joints, links with mass and inertia. The MuJoCo
 generated from this reduced model (:mod:`lc_envs.robots.mjcf`), so that the plant and the
 controllers' nominal model have the same kinematics and inertias to the last digit.
 
-The visual elements of the links are read from the URDF's XML (Pinocchio's geometry
-loader would need its collision library and loads meshes MuJoCo cannot show).
+The visual and collision elements of the links are read from the URDF's XML (Pinocchio's
+geometry loader would need its collision library and loads meshes MuJoCo cannot show); the
+plant draws the collision shapes of a link whose visual meshes it cannot read (Collada).
 """
 
 from __future__ import annotations
@@ -75,6 +76,7 @@ class ArmDescription:
         effort: their URDF torque limits [N m] (inf where the URDF gives none).
         damping, friction: their URDF ``<dynamics>`` values [N m s/rad], [N m].
         visuals: the links' visual elements.
+        collisions: the links' collision elements (as :class:`Visual`, without colour).
         entry: the catalogue entry, or None for a URDF path.
 
     Raises:
@@ -137,7 +139,8 @@ class ArmDescription:
         self.effort = np.where(self.model.effortLimit > 0.0, self.model.effortLimit, np.inf)[:n].copy()
         self.damping = np.array(self.model.damping)[:n].copy()
         self.friction = np.array(self.model.friction)[:n].copy()
-        self.visuals = tuple(self._read_visuals())
+        self.visuals = tuple(self._read_shapes("visual"))
+        self.collisions = tuple(self._read_shapes("collision"))
 
     # --- checks ---------------------------------------------------------------------------
 
@@ -227,7 +230,8 @@ class ArmDescription:
         jm.calc(jd, np.zeros(self.model.nq))
         return np.array(jd.S).reshape(6)[3:]
 
-    def _read_visuals(self):
+    def _read_shapes(self, element: str):
+        """The links' ``<visual>`` or ``<collision>`` elements, as :class:`Visual`."""
         root = ElementTree.parse(self.urdf_path).getroot()
         colours = {m.get("name"): _rgba(m) for m in root.iter("material") if m.get("name")}
         for link in root.iter("link"):
@@ -235,7 +239,7 @@ class ArmDescription:
             if not self.model.existFrame(name, pin.FrameType.BODY):
                 continue
             frame = self.model.frames[self.model.getFrameId(name, pin.FrameType.BODY)]
-            for visual in link.iter("visual"):
+            for visual in link.iter(element):
                 geometry = visual.find("geometry")
                 if geometry is None or len(geometry) == 0:
                     continue

@@ -7,10 +7,15 @@ explicitly: no inertia is computed from geometry, so the plant and the controlle
 nominal model agree to rounding. Contacts are disabled (the papers' plants have none); the
 joint limits of the URDF are the plant's hard stops.
 
-Visuals: a link's STL/OBJ meshes where every mesh file of the link resolves, capsules from
-joint to joint otherwise (MuJoCo cannot read Collada, and a missing mesh must not stop a
-run), and the URDF's boxes, cylinders and spheres as they are. A mesh MuJoCo refuses to
-compile falls back to the capsules too.
+Visuals, per body (a moving joint and the links locked to it, or the fixed base): its STL/OBJ
+visual meshes where every one of them resolves; else its collision meshes where those all
+resolve to STL/OBJ (MuJoCo cannot read Collada: the Panda's visual meshes are .dae, its
+collision meshes .stl); else capsules from joint to joint (a missing mesh must not stop a
+run). The URDF's boxes, cylinders and spheres are drawn as they are. A mesh MuJoCo refuses to
+compile falls back to the capsules too. The floor lies under the base (at the lowest
+joint at the framed configuration where the arm reaches below its base); an elastic plant's
+rotors, which hang from the world beside the arm (E(3)'s decoupled motors), are in geom group
+3, which the default rendering hides.
 
 Two drives:
 
@@ -31,9 +36,11 @@ import pinocchio as pin
 
 from lc_envs.robots.description import ArmDescription, Visual
 
-__all__ = ["arm_spec", "compile_arm", "rotor_joint", "spring_tendon"]
+__all__ = ["ROTOR_GROUP", "arm_spec", "compile_arm", "rotor_joint", "spring_tendon"]
 
 LINK_RGBA = (0.55, 0.6, 0.68, 1.0)
+#: the geom group of the elastic plants' rotors: MuJoCo's default rendering shows groups 0-2 only
+ROTOR_GROUP = 3
 ROTOR_RGBA = (0.8, 0.5, 0.2, 1.0)
 MESH_EXTENSIONS = (".stl", ".obj")
 
@@ -112,7 +119,7 @@ def arm_spec(arm: ArmDescription, q_view: np.ndarray, timestep: float = 1e-3,
             rotor.add_joint(name=rotor_joint(name), type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0.0, 1.0, 0.0])
             rotor.add_geom(type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.06 * reach, 0.02 * reach, 0.0],
                            quat=_quat(pin.rpy.rpyToMatrix(np.pi / 2, 0.0, 0.0)), rgba=ROTOR_RGBA,
-                           contype=0, conaffinity=0, group=2)
+                           contype=0, conaffinity=0, group=ROTOR_GROUP)
             tendon = spec.add_tendon(name=spring_tendon(name), stiffness=[stiffness[k], 0.0, 0.0],
                                      springlength=[0.0, 0.0])
             tendon.wrap_joint(rotor_joint(name), 1.0)
@@ -120,7 +127,8 @@ def arm_spec(arm: ArmDescription, q_view: np.ndarray, timestep: float = 1e-3,
             spec.add_actuator(name=f"tau_m_{name}", target=rotor_joint(name), trntype=mujoco.mjtTrn.mjTRN_JOINT)
 
     centre = 0.5 * (origins[1:].min(axis=0) + origins[1:].max(axis=0))
-    floor = min(0.0, float(origins[:, 2].min()) - 0.2 * reach)
+    lowest = float(origins[1:, 2].min())
+    floor = 0.0 if lowest >= 0.0 else lowest - 0.2 * reach  # under the base, or under an arm that reaches below it
     spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, pos=[centre[0], centre[1], floor],
                             size=[2.0 * reach, 2.0 * reach, 0.05], rgba=[0.92, 0.92, 0.92, 1.0], contype=0, conaffinity=0)
     spec.worldbody.add_light(name="key", pos=centre + [0.5 * reach, -2.0 * reach, 2.0 * reach], dir=[-0.2, 1.0, -1.0],
@@ -150,16 +158,27 @@ def _quat(rotation: np.ndarray) -> list[float]:
     return [q.w, q.x, q.y, q.z]
 
 
+def _readable(shapes: list[Visual]) -> bool:
+    """Whether every mesh among ``shapes`` resolves to a file MuJoCo reads (and there is one)."""
+    meshes = [v for v in shapes if v.kind == "mesh"]
+    return bool(meshes) and all(v.path is not None and v.path.lower().endswith(MESH_EXTENSIONS) for v in meshes)
+
+
 def _add_visuals(spec: mujoco.MjSpec, arm: ArmDescription, bodies: list, radius: float, meshes: bool) -> None:
     model = arm.model
     by_joint: dict[int, list[Visual]] = {}
     for visual in arm.visuals:
         by_joint.setdefault(visual.joint, []).append(visual)
+    collisions: dict[int, list[Visual]] = {}
+    for shape in arm.collisions:
+        collisions.setdefault(shape.joint, []).append(shape)
     for j, body in enumerate(bodies):
         visuals = by_joint.get(j, [])
         mesh_visuals = [v for v in visuals if v.kind == "mesh"]
-        use_meshes = meshes and bool(mesh_visuals) and all(
-            v.path is not None and v.path.lower().endswith(MESH_EXTENSIONS) for v in mesh_visuals)
+        if meshes and mesh_visuals and not _readable(visuals) and _readable(collisions.get(j, [])):
+            visuals = collisions[j]  # the collision meshes where the visual ones cannot be read
+            mesh_visuals = [v for v in visuals if v.kind == "mesh"]
+        use_meshes = meshes and _readable(visuals)
         for k, visual in enumerate(visuals):
             rgba = list(visual.rgba or LINK_RGBA)
             common = {"pos": visual.placement.translation, "quat": _quat(visual.placement.rotation), "rgba": rgba,
