@@ -92,13 +92,14 @@ def test_human_mode_is_offered_and_harmless_without_a_display(monkeypatch):
 
 
 @pytest.mark.slow
-def test_sb3_sac_run_of_2000_steps_completes_episodes():
+def test_sb3_sac_run_completes_episodes_and_learns_after_them():
     from stable_baselines3 import SAC
     from stable_baselines3.common.env_util import make_vec_env
 
     venv = make_vec_env("lc_envs/FrictionArmResidual-v0", n_envs=1, seed=0)
     model = SAC("MlpPolicy", venv, learning_starts=1000, seed=0, device="cpu", policy_kwargs={"net_arch": [32, 32]})
-    model.learn(2000)
+    model.learn(1200)  # one 1000-step episode, then 200 gradient steps
+    assert model._n_updates == 200
     assert len(model.ep_info_buffer) >= 1
     assert model.ep_info_buffer[0]["l"] == 1000
 

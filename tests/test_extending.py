@@ -51,5 +51,6 @@ def test_a_plant_of_ones_own_package_runs_through_the_clis(tmp_path, monkeypatch
     assert lc_train([*train, "--algo", "td3", "--hyperparams", str(hyperparams), "--env-kwargs",
                      json.dumps({"episode_seconds": 0.2}), "--quiet"]) == 0, capsys.readouterr().err
     policy = [a if a != "runs/two-link" else str(run) for a in commands[2][1:]]
-    assert lc_eval([*policy, "--episodes", "1", "--no-plots", "--quiet", "--out", str(tmp_path / "policy")]) == 0, \
+    assert lc_eval([*policy, "--episodes", "1", "--no-plots", "--no-floquet", "--quiet", "--out",
+                    str(tmp_path / "policy")]) == 0, \
         capsys.readouterr().err

@@ -153,10 +153,9 @@ def test_an_adapting_design_gets_no_multiplier_but_the_reason():
     link scales whose posterior deviation is below a threshold, a switch that a perturbation
     of one size crosses and of another does not. The return map is not differentiable there;
     the check says so (the Jacobians at two perturbation sizes differ) instead of passing a
-    number, while the base alone gets its checked multiplier."""
+    number, where the base alone gets its checked multiplier
+    (test_the_same_orbit_gives_the_same_multiplier_whatever_the_settling)."""
     env = gym.make("lc_envs/ElasticArm-v0", max_episode_steps=-1, episode_seconds=30.0)
-    base = closed_loop_floquet(env, make_controller("elastic-lc", env), settle_seconds=6.0, contraction=False)
-    assert base is not None and base.check["passed"], base and base.check
     result = closed_loop_floquet(env, make_controller("elastic-lc+adaptation", env), settle_seconds=6.0,
                                  contraction=False)
     assert result is not None and not result.check["passed"]

@@ -329,11 +329,11 @@ def test_tiny_training_run_through_the_cli_then_lc_eval(tmp_path):
     assert {"rollout/ep_rew_mean", "train/actor_loss", "train/critic_loss"} <= tags, tags
     out = tmp_path / "eval"
     proc = subprocess.run([sys.executable, "-m", "eval.cli", "--policy", str(run), "--episodes", "1", "--out",
-                           str(out), "--quiet"], capture_output=True, text=True, timeout=600)
+                           str(out), "--no-floquet", "--quiet"], capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr
     record = json.loads((out / "episodes.jsonl").read_text().splitlines()[0])
     assert record["controller"] == "sac+friction-lc" and record["env"] == "lc_envs/FrictionArmResidual-v0"
-    assert record["metrics"]["energy_rmse"] is not None and record["metrics"]["floquet_max"] is None
+    assert record["metrics"]["energy_rmse"] is not None
     # resuming continues the same run
     proc = subprocess.run(
         [sys.executable, "-m", "train.cli", "--env", "lc_envs/FrictionArmResidual-v0", "--algo", "sac",

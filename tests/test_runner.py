@@ -29,7 +29,10 @@ def _metrics_by_seed(path):
 
 
 def test_workers_give_the_same_numbers_as_a_serial_run(tmp_path):
-    common = ["--env", F, "--controller", "friction-lc", "--episodes", "3", "--seed", "0", "--env-kwargs", SHORT]
+    # the episodes (the Floquet phase goes through the same backend map: test_runner's Ray test
+    # and test_cli's runs check its records)
+    common = ["--env", F, "--controller", "friction-lc", "--episodes", "3", "--seed", "0", "--env-kwargs", SHORT,
+              "--no-floquet"]
     a = _lc_eval(*common, "--workers", "2", "--out", str(tmp_path / "A"))
     b = _lc_eval(*common, "--workers", "1", "--out", str(tmp_path / "B"))
     assert a.returncode == 0 and b.returncode == 0, a.stderr + b.stderr
@@ -41,6 +44,7 @@ def test_workers_give_the_same_numbers_as_a_serial_run(tmp_path):
     assert stat["ci_low"] <= stat["mean"] <= stat["ci_high"]
     for name in ("orbit_error", "period", "amplitude", "floquet_max"):
         assert name in ma[("friction-lc", 0)]
+    assert ma[("friction-lc", 0)]["orbit_error"] is not None
 
 
 def test_ray_backend_on_a_local_instance(tmp_path):
