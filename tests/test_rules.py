@@ -30,27 +30,46 @@ class _PushAgainst(SignPush):
         return -super().act(obs)
 
 
-class _IntegralOfSurplus(EnergyIntegral):
-    name = "link_target-integral-of-surplus"
+def _of_surplus(rule: type[EnergyIntegral]) -> type[EnergyIntegral]:
+    """The integral rule with the opposite sign: it integrates the base's surplus."""
 
-    def __init__(self, env):
-        super().__init__(env)
-        self._gain = -self._gain
+    class OfSurplus(rule):
+        name = f"{rule.name}-of-surplus"
+
+        def __init__(self, env):
+            super().__init__(env)
+            self._gain = -self._gain
+
+    return OfSurplus
 
 
-def _final_energy(env, policy, seconds: float = 6.0, seed: int = 3) -> float:
-    """The plant's mean energy [J] over the last second (the metric side: the plant's exact H)."""
+_IntegralOfSurplus = _of_surplus(EnergyIntegral)
+
+
+def _tail_mean(env, policy, value, seconds: float = 6.0, seed: int = 3) -> float:
+    """The mean of ``value(obs, info)`` over the last second of an episode."""
     obs, _ = env.reset(seed=seed)
     policy.reset(obs)
     steps = int(round(seconds / (env.unwrapped.action_repeat * env.unwrapped.plant.control_dt)))
     tail = []
     for k in range(steps):
         obs, _, terminated, truncated, info = env.step(policy.act(obs))
-        if k >= steps - steps // seconds:
-            tail.append(info["H"])
+        if k >= steps - steps // int(seconds):
+            tail.append(value(obs, info))
         if terminated or truncated:
             break
     return float(np.mean(tail))
+
+
+def _final_energy(env, policy) -> float:
+    """The plant's mean energy [J] over the last second (the metric side: the plant's exact H)."""
+    return _tail_mean(env, policy, lambda obs, info: info["H"])
+
+
+def _mean_base_error(env, policy) -> float:
+    """The base's own energy error H̃_base [J] (the observation side) on the mean over the last second."""
+    index = env.unwrapped.obs_slices["H_tilde_base"].start
+    return _tail_mean(env, policy, lambda obs, info: obs[index])
 
 
 def test_sign_push_restarts_an_arm_that_friction_stops():
@@ -97,28 +116,6 @@ def test_energy_integral_state_round_trips():
     assert after[-1] != 0.0 and np.all(after[:-1] == 0.0)
 
 
-class _SignPushIntegralOfSurplus(SignPushIntegral):
-    name = "push_target-sign-v-integral-of-surplus"
-
-    def __init__(self, env):
-        super().__init__(env)
-        self._gain = -self._gain
-
-
-def _mean_base_error(env, policy, seconds: float = 6.0, seed: int = 3) -> float:
-    """The base's own energy error H̃_base [J] (the observation side) on the mean over the last second."""
-    obs, _ = env.reset(seed=seed)
-    policy.reset(obs)
-    index = env.unwrapped.obs_slices["H_tilde_base"].start
-    steps = int(round(seconds / (env.unwrapped.action_repeat * env.unwrapped.plant.control_dt)))
-    tail = []
-    for k in range(steps):
-        obs, *_ = env.step(policy.act(obs))
-        if k >= steps - steps // int(seconds):
-            tail.append(obs[index])
-    return float(np.mean(tail))
-
-
 def test_sign_push_integral_removes_the_deficit_the_gate_leaves():
     env = gym.make("lc_envs/FrictionArmResidual-v0", base="friction-lc", mode="push_target", scale=2.0,
                    viscous_friction=0.5, coulomb_friction=0.5, episode_seconds=6.0)
@@ -126,4 +123,4 @@ def test_sign_push_integral_removes_the_deficit_the_gate_leaves():
     push = _mean_base_error(env, SignPush(env))  # the target unshifted: the gated push alone
     assert push < -0.03 * h_d  # the dead band's deficit
     assert abs(_mean_base_error(env, make_policy("push_target-sign-v-integral", env))) < 0.5 * abs(push)
-    assert _mean_base_error(env, _SignPushIntegralOfSurplus(env)) < 2.0 * push
+    assert _mean_base_error(env, _of_surplus(SignPushIntegral)(env)) < 2.0 * push
