@@ -1,15 +1,20 @@
 """Shared fixtures and helpers: one environment of each kind, seeded random link states,
 control steps from simulated seconds. Torch runs on one thread in the tests, as lc-train
 runs it: the networks are small, and on a shared machine its default threads cost far more
-than they give."""
+than they give. Hypothesis draws its examples from a fixed seed (``derandomize``): the same
+examples on every run, so that a run that passes passes again."""
 
 from __future__ import annotations
 
 import gymnasium as gym
 import numpy as np
 import pytest
+from hypothesis import settings
 
 from lc_envs import PLANT_IDS
+
+settings.register_profile("lc-envs", derandomize=True)
+settings.load_profile("lc-envs")
 
 ENV_IDS = list(PLANT_IDS)
 

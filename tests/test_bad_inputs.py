@@ -326,7 +326,8 @@ keywords = st.fixed_dictionaries({}, optional={
     "torque_limit": st.floats(1.0, 1000.0),
     "episode_seconds": st.floats(0.01, 5.0),
     "energy_weight": st.floats(0.0, 10.0),
-})
+}).filter(  # a delay as long as the episode is refused (the motors would apply nothing of the policy)
+    lambda kw: kw.get("action_delay", 0) * kw.get("control_dt", 1e-3) < kw.get("episode_seconds", 1.0))
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])

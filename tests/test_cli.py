@@ -45,21 +45,29 @@ def test_lc_eval_adhoc_run_writes_episodes_summary_and_plots(tmp_path):
         assert (out / "plots" / name).stat().st_size > 10_000
 
 
-def test_lc_eval_list_and_errors(tmp_path):
-    proc = _run("eval.cli", "--list")
+def _exit_status(main, args: list[str]) -> int:
+    """A CLI's exit status in this process: main's return value, or argparse's exit."""
+    try:
+        return main(args)
+    except SystemExit as exc:
+        return exc.code
+
+
+def test_lc_eval_list_and_errors(tmp_path, capsys):
+    from eval.cli import main as lc_eval
+
+    proc = _run("eval.cli", "--list")  # the module runs as a program
     assert proc.returncode == 0
     for name in ("friction-paper", "default", "rigid-lc", "friction-lc"):
         assert name in proc.stdout
-    proc = _run("eval.cli", "--scenario", "nope", "--out", str(tmp_path))
-    assert proc.returncode == 2 and "unknown scenario" in proc.stderr
-    proc = _run("eval.cli", "--env", "lc_envs/FrictionArm-v0", "--controller", "pid", "--out", str(tmp_path))
-    assert proc.returncode == 2 and "unknown controller" in proc.stderr
-    proc = _run("eval.cli", "--env", "lc_envs/FrictionArm-v0", "--controller", "rigid-lc", "--env-kwargs", "{oops",
-                "--out", str(tmp_path))
-    assert proc.returncode == 2 and "not valid JSON" in proc.stderr
-    proc = _run("eval.cli", "--env", "lc_envs/FrictionArm-v0", "--controller", "rigid-lc", "--env-kwargs",
-                '{"H_d": -1}', "--out", str(tmp_path))
-    assert proc.returncode == 2 and "H_d" in proc.stderr
+    for args, message in ((["--scenario", "nope"], "unknown scenario"),
+                          (["--env", "lc_envs/FrictionArm-v0", "--controller", "pid"], "unknown controller"),
+                          (["--env", "lc_envs/FrictionArm-v0", "--controller", "rigid-lc", "--env-kwargs", "{oops"],
+                           "not valid JSON"),
+                          (["--env", "lc_envs/FrictionArm-v0", "--controller", "rigid-lc", "--env-kwargs", '{"H_d": -1}'],
+                           "H_d")):
+        assert _exit_status(lc_eval, [*args, "--out", str(tmp_path)]) == 2, args
+        assert message in capsys.readouterr().err, args
 
 
 def test_lc_eval_help():
@@ -67,14 +75,16 @@ def test_lc_eval_help():
     assert proc.returncode == 0 and "usage" in proc.stdout.lower() and "--scenario" in proc.stdout
 
 
-def test_lc_train_help_and_errors(tmp_path):
-    proc = _run("train.cli", "--help")
+def test_lc_train_help_and_errors(tmp_path, capsys):
+    from train.cli import main as lc_train
+
+    proc = _run("train.cli", "--help")  # the module runs as a program
     assert proc.returncode == 0 and "--timesteps" in proc.stdout and "--base" in proc.stdout
-    proc = _run("train.cli", "--env", "lc_envs/Nope-v0", "--timesteps", "10", "--out", str(tmp_path))
-    assert proc.returncode == 2 and "no residual environment" in proc.stderr
-    proc = _run("train.cli", "--env", "lc_envs/FrictionArm-v0", "--timesteps", "10", "--out", str(tmp_path),
-                "--env-kwargs", '{"scale": -1}')
-    assert proc.returncode == 2 and "scale" in proc.stderr
+    assert _exit_status(lc_train, ["--env", "lc_envs/Nope-v0", "--timesteps", "10", "--out", str(tmp_path)]) == 2
+    assert "no residual environment" in capsys.readouterr().err
+    assert _exit_status(lc_train, ["--env", "lc_envs/FrictionArm-v0", "--timesteps", "10", "--out", str(tmp_path),
+                                   "--env-kwargs", '{"scale": -1}']) == 2
+    assert "scale" in capsys.readouterr().err
 
 
 
