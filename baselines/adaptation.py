@@ -381,8 +381,9 @@ class EnergyBalanceEstimator:
         self.candidate = self._bounded(self._determined(estimate[:k], covariance[:k, :k], self._unit))
         if self.payload:  # the same windows in the link scales' class
             links, n = self._links, self.n
-            cov = np.linalg.inv(self._prior_precision[np.ix_(links, links)] + weight * self.gram[np.ix_(links, links)])
-            est = cov.dot(self._prior_precision[np.ix_(links, links)].dot(prior[links]) + weight * self.moment[links])
+            block = np.ix_(links, links)
+            cov = np.linalg.inv(self._prior_precision[block] + weight * self.gram[block])
+            est = cov.dot(self._prior_precision[block].dot(prior[links]) + weight * self.moment[links])
             scales = np.clip(self._determined(est[:n], cov[:n, :n], self._unit[:n]), *SCALE_BOUNDS)
             self.candidate_links = np.concatenate([scales, np.zeros(k - n)])
         else:

@@ -208,8 +208,8 @@ def test_a_robot_with_collada_visuals_is_drawn_with_its_collision_meshes(monkeyp
         rotors = [model.body(mjcf.rotor_joint(j)).id for j in env.link_joints] if env_id == ELASTIC_JOINT_ARM else []
         assert len(rotors) == (7 if env_id == ELASTIC_JOINT_ARM else 0)
         assert all(model.geom_group[model.geom_bodyid == b].min() == mjcf.ROTOR_GROUP for b in rotors)
-    monkeypatch.setattr(ArmDescription, "_read_shapes", lambda self, element: (
-        () if element == "collision" else _read_shapes(self, element)))
+    monkeypatch.setattr(ArmDescription, "_read_shapes", lambda self, root, element: (
+        () if element == "collision" else _read_shapes(self, root, element)))
     model = make(ARM, robot="panda").unwrapped.model
     assert np.any(model.geom_type == mujoco.mjtGeom.mjGEOM_CAPSULE) and 0 not in set(model.geom_bodyid[
         model.geom_type == mujoco.mjtGeom.mjGEOM_MESH])

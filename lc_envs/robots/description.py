@@ -76,7 +76,7 @@ class ArmDescription:
         effort: their URDF torque limits [N m] (inf where the URDF gives none).
         damping, friction: their URDF ``<dynamics>`` values [N m s/rad], [N m].
         visuals: the links' visual elements.
-        collisions: the links' collision elements (as :class:`Visual`, without colour).
+        collisions: the links' collision elements (as :class:`Visual`).
         entry: the catalogue entry, or None for a URDF path.
 
     Raises:
@@ -139,8 +139,9 @@ class ArmDescription:
         self.effort = np.where(self.model.effortLimit > 0.0, self.model.effortLimit, np.inf)[:n].copy()
         self.damping = np.array(self.model.damping)[:n].copy()
         self.friction = np.array(self.model.friction)[:n].copy()
-        self.visuals = tuple(self._read_shapes("visual"))
-        self.collisions = tuple(self._read_shapes("collision"))
+        urdf = ElementTree.parse(self.urdf_path).getroot()
+        self.visuals = tuple(self._read_shapes(urdf, "visual"))
+        self.collisions = tuple(self._read_shapes(urdf, "collision"))
 
     # --- checks ---------------------------------------------------------------------------
 
@@ -230,9 +231,8 @@ class ArmDescription:
         jm.calc(jd, np.zeros(self.model.nq))
         return np.array(jd.S).reshape(6)[3:]
 
-    def _read_shapes(self, element: str):
-        """The links' ``<visual>`` or ``<collision>`` elements, as :class:`Visual`."""
-        root = ElementTree.parse(self.urdf_path).getroot()
+    def _read_shapes(self, root: ElementTree.Element, element: str):
+        """The links' ``<visual>`` or ``<collision>`` elements of the URDF's XML ``root``, as :class:`Visual`."""
         colours = {m.get("name"): _rgba(m) for m in root.iter("material") if m.get("name")}
         for link in root.iter("link"):
             name = link.get("name")

@@ -164,14 +164,17 @@ def _readable(shapes: list[Visual]) -> bool:
     return bool(meshes) and all(v.path is not None and v.path.lower().endswith(MESH_EXTENSIONS) for v in meshes)
 
 
+def _by_joint(shapes: tuple[Visual, ...]) -> dict[int, list[Visual]]:
+    """The shapes grouped by the joint whose body carries them."""
+    out: dict[int, list[Visual]] = {}
+    for shape in shapes:
+        out.setdefault(shape.joint, []).append(shape)
+    return out
+
+
 def _add_visuals(spec: mujoco.MjSpec, arm: ArmDescription, bodies: list, radius: float, meshes: bool) -> None:
     model = arm.model
-    by_joint: dict[int, list[Visual]] = {}
-    for visual in arm.visuals:
-        by_joint.setdefault(visual.joint, []).append(visual)
-    collisions: dict[int, list[Visual]] = {}
-    for shape in arm.collisions:
-        collisions.setdefault(shape.joint, []).append(shape)
+    by_joint, collisions = _by_joint(arm.visuals), _by_joint(arm.collisions)
     for j, body in enumerate(bodies):
         visuals = by_joint.get(j, [])
         mesh_visuals = [v for v in visuals if v.kind == "mesh"]
