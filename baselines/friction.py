@@ -19,6 +19,33 @@ numerically in the tests). The torque is F(17): τ = g + J_Nᵀ([Γ-coupling] + 
 Sampled data: the internal state (s_d, σ, π̂) advances once per control period, s_d exactly
 (s_d ← e^{−κΔt} s_d), σ and π̂ by explicit Euler.
 
+Extensions beyond the paper, for a robot whose description states its friction (the defaults
+on ``Arm-v0``; ``FrictionArm-v0`` runs Paper F's law, where the friction is unknown):
+
+- ``friction_prior="description"``: π̂(0) = −[f_v; f_c] of the description the model comes
+  from (URDF ``<dynamics damping friction>``, MJCF ``damping`` and ``frictionloss``), so the
+  law compensates the stated friction from the first tick and π̂ adapts the deviation from it
+  (V_n's e = π − π̂ starts at the description's error, not at π); ``"zero"`` is Paper F's
+  π̂(0) = 0, and ``pi_hat0`` gives any other start.
+- ``compensation="constraint"``: the friction of the motion along the submanifold,
+  τ_n = −Y(Zᵀ v) π̂, also in the constraint space: τ += τ_n − Nᵀ (Z τ_n), its constraint-space
+  share J^{+M}ᵀ τ_n (the nullspace share is f_n's −Z Y π̂, unchanged). On the cycle the moving
+  joints' friction has a component along x, a disturbance the sliding PID otherwise carries.
+  It is a feedforward of the cycle's own motion, not a feedback on ẋ: compensating −Y(q̇) π̂
+  on every joint cancels the physical damping of x with a sampled force, which on a light,
+  strongly damped link (f_v Δt / M_ii ≫ 1) is unstable; at the reference velocity q̇_r of the
+  sliding PID it is too (docs/robots.md).
+- ``K_b > 0``: a breakaway force along the nullspace while the model measures an energy
+  deficit (the gate g of :mod:`baselines.energy_gate`, 0 within 10 % of H_d),
+  f_n += K_b g sgn⁺(v) Σ_i |Z_i| |π̂_c,i|, sgn⁺(0) = +1: K_b times the estimated Coulomb
+  friction along the nullspace, with the motion. The pumping force −K_H H̃ v and the Coulomb
+  compensation sgn(q̇) vanish on an arm that static friction holds at rest (and at q̄ there is
+  no potential force either); this one does not. It raises H at the rate |v| times the force,
+  so the gate closes before H_d, and on the cycle the law is Paper F's, with its V_n.
+
+With the description's friction compensated and the motion ∝ Zᵀ v on the cycle, the three
+act where a robot's own friction would take most of H_d per period (docs/robots.md).
+
 Optional extension beyond the paper, ``projection=True``: after each update π̂ is projected
 onto the dissipative set {π ≤ 0} (every friction coefficient ≥ 0). P is diagonal, so this is
 the projection in the P⁻¹-metric of V_n, and since the true π lies in that convex set the
@@ -30,14 +57,17 @@ from __future__ import annotations
 
 import numpy as np
 
+from baselines.energy_gate import deficit_gate
 from baselines.gains import FrictionGains
-from baselines.policy import AnalyticController
+from baselines.policy import AnalyticController, described_plant
 
 __all__ = ["FrictionCompensatedController"]
 
 
 class FrictionCompensatedController(AnalyticController):
-    """Paper F's controller: dynamic sliding PID on x, adaptive friction compensation in the nullspace."""
+    """Paper F's controller: dynamic sliding PID on x, adaptive friction compensation in the
+    nullspace (and, as options, from the description's friction, in the constraint space too,
+    with a breakaway force: module docstring)."""
 
     name = "friction-lc"
     gains_class = FrictionGains
@@ -49,13 +79,23 @@ class FrictionCompensatedController(AnalyticController):
         self._decay = np.exp(-self.gains.kappa * self.dt)
         self.s_d = np.zeros(m)
         self.sigma = np.zeros(m)
-        self.pi_hat = self.gains.pi_hat0.copy()
+        given = self.gains.pi_hat0
+        if given is not None:
+            prior = given
+        elif self.gains.friction_prior == "description":
+            prior = described_plant(env.unwrapped, self.gains.model).friction_parameters
+        else:
+            prior = np.zeros(2 * self.task.q_bar.size)
+        #: π̂(0)
+        self.pi_prior = np.array(prior, dtype=float)
+        self.pi_prior.setflags(write=False)
+        self.pi_hat = self.pi_prior.copy()
 
     def _reset(self, q: np.ndarray, qdot: np.ndarray) -> None:
         x, jac = self.task.constraint.value_jacobian(self.model, q)
         self.s_d = jac.dot(qdot) + self.gains.D_s * x  # s_d(t0) = s(t0): s̃(t0) = 0
         self.sigma = np.zeros_like(self.s_d)
-        self.pi_hat = self.gains.pi_hat0.copy()
+        self.pi_hat = self.pi_prior.copy()
 
     def _act(self, q: np.ndarray, qdot: np.ndarray, h_d: float, link_torque: np.ndarray | None) -> np.ndarray:
         g = self.gains
@@ -71,11 +111,22 @@ class FrictionCompensatedController(AnalyticController):
         f_x = dec.Lambda_x_times(xddot_r) - g.K_s * s_r  # + Γx ẋ_r, added by task_torque
 
         # nullspace: energy regulation with adaptive friction compensation
+        n = qdot.size
         h = self.task.energy(q, qdot, dec.M)
         h_tilde = h - h_d
         zy = np.concatenate([dec.Z * qdot, dec.Z * np.sign(qdot)])  # (Z Y)ᵀ = Yᵀ Zᵀ
-        f_n = -g.K_H * h_tilde * dec.v - float(dec.Z.dot(self.task.potential.gradient(q))) - float(zy.dot(self.pi_hat))
-        tau = dec.task_torque(self.model.gravity(q), f_x, f_n, xdot_r=xdot_r)
+        f_n = (-g.K_H * h_tilde * dec.v - float(dec.Z.dot(self.task.potential.gradient(q)))
+               - float(zy.dot(self.pi_hat)))
+        gate = deficit_gate(h, h_d) if g.K_b > 0.0 else 0.0
+        if gate > 0.0:  # breakaway: K_b g sgn⁺(v) Σ|Z_i| |π̂_c,i|
+            f_n += g.K_b * gate * (1.0 if dec.v >= 0.0 else -1.0) * float(np.abs(dec.Z).dot(np.abs(self.pi_hat[n:])))
+        tau0 = self.model.gravity(q)
+        if g.compensation == "constraint":  # τ_n = −Y(Zᵀ v) π̂ less its nullspace share (f_n has it)
+            qdot_n = dec.Z * dec.v
+            tau_n = -(qdot_n * self.pi_hat[:n] + np.sign(qdot_n) * self.pi_hat[n:])
+            tau0 = tau0 + tau_n
+            f_n -= float(dec.Z.dot(tau_n))
+        tau = dec.task_torque(tau0, f_x, f_n, xdot_r=xdot_r)
 
         self._last = {"H": h, "v": dec.v, "s_tilde": s_tilde, "sigma": self.sigma, "pi_hat": self.pi_hat}
         # advance the internal state over one control period (new arrays: diagnostics keep the old)

@@ -231,7 +231,14 @@ class FrictionGains(Gains):
     D_s: Any = diagonal("m", unit="1/s", doc="sliding surface s = ẋ + D_s x")
     K_s: Any = diagonal("m", unit="N m s/rad", doc="feedback on s_r")
     P: Any = diagonal("2n", unit="–", doc="adaptation gain (viscous entries first)")
-    pi_hat0: Any = vector("2n", 0.0, unit="N m s/rad, N m", doc="initial friction estimate π̂(0)")
+    pi_hat0: Any = vector("2n", unit="N m s/rad, N m",
+                          doc="initial friction estimate π̂(0) (None: from friction_prior)")
+    friction_prior: str = choice("description", "zero", default="description",
+                                 doc="π̂(0) where pi_hat0 is None: the description's −[f_v; f_c], or 0 (Paper F)")
+    compensation: str = choice("nullspace", "constraint", default="nullspace",
+                               doc="where π̂ compensates: the nullspace (Paper F), and also the constraint space")
+    K_b: float = scalar(0.0, unit="–", doc="breakaway force in an energy deficit, in units of the estimated "
+                                          "Coulomb friction along the nullspace (0: Paper F)")
     projection: bool = flag(False, doc="project π̂ onto π ≤ 0 after each update")
 
 

@@ -47,6 +47,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
+from baselines.energy_gate import PUSH_GATE, deficit_gate
 from lc_envs.validation import as_scalar
 
 if TYPE_CHECKING:
@@ -55,8 +56,6 @@ if TYPE_CHECKING:
 __all__ = ["MODES", "PUSH_GATE", "Link", "LinkTarget", "Nullspace", "Push", "PushTarget", "ResidualMode", "Torque",
            "make_mode", "register_mode"]
 
-#: the energy deficits 1 − H_base/H_d where the push starts and reaches its full scale
-PUSH_GATE = (0.1, 0.3)
 
 
 def shifted_target(obs: np.ndarray, h_d_index: int, shift: float) -> np.ndarray:
@@ -153,11 +152,7 @@ class Push(Nullspace):
         """g (module docstring) at the energy the base's model assigns to ``obs``; 0 for
         H_d ≤ 0 (no cycle to restart)."""
         h_d = float(obs[self._h_d_index])
-        if h_d <= 0.0:
-            return 0.0
-        start, full = PUSH_GATE
-        deficit = 1.0 - self.env.base.energy_estimate(obs) / h_d
-        return min(max((deficit - start) / (full - start), 0.0), 1.0)
+        return deficit_gate(self.env.base.energy_estimate(obs), h_d) if h_d > 0.0 else 0.0
 
 
 class Link(ResidualMode):

@@ -81,7 +81,8 @@ FRICTION_ARM_PLANT = Plant(
     max_episode_steps=30_000,
     controllers={
         "friction-lc": {"K_H": 5.0, "kappa": 30.0, "Q_s": 0.07, "D_s": _D_S, "K_s": _K_S,
-                        "P": [10.0] * 6 + [1.0] * 6, **_FRICTION_ARM_ADAPTATION},
+                        "P": [10.0] * 6 + [1.0] * 6, "friction_prior": "zero",
+                        **_FRICTION_ARM_ADAPTATION},
         "rigid-lc": {"K_H": 5.0, "K_x": [k * d for k, d in zip(_K_S, _D_S, strict=True)], "D_x": _K_S,
                      **_FRICTION_ARM_ADAPTATION},
     },
@@ -105,13 +106,22 @@ def constraint_inertia(env, model) -> np.ndarray:
     return 1.0 / np.einsum("ij,ij->i", jac.dot(model.mass_matrix_inverse(q)), jac)
 
 
+#: friction-lc's breakaway force on Arm-v0, in units of the estimated Coulomb friction along the
+#: nullspace: at rest it leaves half the static friction's worth of force to start the arm
+ARM_BREAKAWAY = 1.5
+
+
 def arm_friction_gains(env, model) -> dict[str, Any]:
     """friction-lc on Arm-v0: Paper F's K_H, κ, Q_s and P (rates that do not depend on the
     robot's size at the default amplitude and period), K_s = ARM_SLIDING_RATE ×
-    :func:`constraint_inertia` and D_s = ARM_D_S."""
+    :func:`constraint_inertia` and D_s = ARM_D_S; a robot's description states its friction,
+    so the estimate starts there (``friction_prior="description"``, the gains' default),
+    compensates it in the constraint space too and breaks the arm away where friction holds it
+    (K_b = ARM_BREAKAWAY; docs/robots.md)."""
     n = len(env.task.q_bar)
     return {"K_H": 5.0, "kappa": 30.0, "Q_s": 0.07, "D_s": ARM_D_S,
-            "K_s": (ARM_SLIDING_RATE * constraint_inertia(env, model)).tolist(), "P": [10.0] * n + [1.0] * n}
+            "K_s": (ARM_SLIDING_RATE * constraint_inertia(env, model)).tolist(), "P": [10.0] * n + [1.0] * n,
+            "compensation": "constraint", "K_b": ARM_BREAKAWAY}
 
 
 def arm_rigid_gains(env, model) -> dict[str, Any]:

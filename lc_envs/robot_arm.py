@@ -46,7 +46,7 @@ from lc_envs.validation import as_scalar, as_vector
 
 __all__ = ["DEFAULT_AMPLITUDE", "DEFAULT_PERIOD", "RobotArmConfig", "RobotArmEnv", "RobotConfig", "RobotPlant",
            "DAMPING_STEP_LIMIT", "LIMIT_MARGIN", "TORQUE_SHARE", "check_gravity_torque", "default_frequency",
-           "nullspace_inertia", "stiffness_along"]
+           "friction_work", "nullspace_inertia", "stiffness_along"]
 
 #: period [s] of the small oscillation along the submanifold that the default k_n gives
 DEFAULT_PERIOD = 0.5
@@ -148,10 +148,8 @@ class RobotArmConfig(RobotConfig):
     Attributes:
         k_n: stiffness of the virtual potential [N m/rad] (> 0).
         mass_scale: factor on every link mass and inertia of the plant (one or n, > 0).
-        viscous_friction: f_v [N m s/rad], one or n values >= 0 (None: the catalogue's, or
-            the URDF's damping).
-        coulomb_friction: f_c [N m], one or n values >= 0 (None: the catalogue's, or the
-            URDF's friction).
+        viscous_friction: f_v [N m s/rad], one or n values >= 0 (None: the URDF's damping).
+        coulomb_friction: f_c [N m], one or n values >= 0 (None: the URDF's friction).
     """
 
     k_n: float | None = None
@@ -163,13 +161,6 @@ class RobotArmConfig(RobotConfig):
         super().validate()
         if self.k_n is not None:
             self.k_n = as_scalar(self.k_n, "k_n", low=0.0, low_inclusive=False)
-
-    def resolve(self, arm: ArmDescription) -> None:
-        super().resolve(arm)
-        if arm.entry is not None and arm.entry.friction is not None:
-            f_v, f_c = arm.entry.friction
-            self.viscous_friction = f_v if self.viscous_friction is None else self.viscous_friction
-            self.coulomb_friction = f_c if self.coulomb_friction is None else self.coulomb_friction
 
     def adopt(self, described: RobotArmConfig) -> None:
         if self.k_n is None:
@@ -260,6 +251,19 @@ def default_frequency(model: RigidBodyModel, constraint: Constraint, q: np.ndarr
     return float(min(2.0 * np.pi / DEFAULT_PERIOD, np.sqrt(limit.min())))
 
 
+def friction_work(model: RigidBodyModel, constraint: Constraint, q: np.ndarray, k: float, h_d: float,
+                  viscous: np.ndarray, coulomb: np.ndarray) -> tuple[float, float]:
+    """(Coulomb, viscous) work [J] of the joint friction over one period of the small
+    oscillation at energy ``h_d`` about q along the unit nullspace base Z, q_i = q_i + Z_i A sin ωt
+    with ½ k A² = h_d and ω² = k / Λn: 4 A Σ f_c,i |Z_i| and π ω A² Σ f_v,i Z_i². The Coulomb
+    share of h_d falls as 1/A, the viscous one does not depend on A."""
+    z = _unit_base(model, constraint, q)
+    amplitude = np.sqrt(2.0 * h_d / k)
+    omega = np.sqrt(k / nullspace_inertia(model, constraint, q))
+    return (4.0 * amplitude * float(np.abs(z).dot(coulomb)),
+            np.pi * omega * amplitude**2 * float((z * z).dot(viscous)))
+
+
 class RobotArmEnv(RobotPlant, FrictionArmEnv):
     """Paper F's limit-cycle task on a robot arm from its URDF.
 
@@ -318,7 +322,28 @@ class RobotArmEnv(RobotPlant, FrictionArmEnv):
             cfg.k_n = nullspace_inertia(model, constraint, q_bar) * omega**2
         cfg.derive_energy(cfg.k_n)
         self._check_damping(q_bar)
+        self._check_friction_share(constraint, q_bar)
         return LimitCycleTask(model, constraint, QuadraticPotential(cfg.k_n, cfg.q_d), q_bar, cfg.schedule)
+
+    def _check_friction_share(self, constraint: Constraint, q: np.ndarray) -> None:
+        """Warn where the description's friction takes more than H_d per period of the default
+        cycle: friction-lc compensates it from its prior (``friction_prior="description"``, the
+        default here), but Paper F's zero prior would have to learn all of it, and friction
+        beyond the description's is left to the adaptation at that rate."""
+        if self.plant_kwargs:  # the description's plant warns
+            return
+        h_d = self.config.schedule(0.0)
+        if h_d <= 0.0:
+            return
+        coulomb, viscous = friction_work(self.dynamics, constraint, q, self.config.k_n, h_d,
+                                         self.viscous_friction, self.coulomb_friction)
+        if coulomb + viscous > h_d:
+            warnings.warn(
+                f"friction: the robot's friction takes {(coulomb + viscous) / h_d:.2g} H_d per period of the cycle "
+                f"(Coulomb {coulomb / h_d:.2g}, viscous {viscous / h_d:.2g}; H_d = {h_d:.3g} J): friction-lc "
+                "compensates the friction the description states from its first tick (friction_prior='description'); "
+                "with friction_prior='zero' (Paper F) it would have to learn it and can stall; a larger H_d lowers the "
+                "Coulomb share", stacklevel=5)
 
     def _check_damping(self, q: np.ndarray) -> None:
         """Warn where the plant's viscous friction on a light link is faster than MuJoCo's

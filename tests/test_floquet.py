@@ -104,13 +104,13 @@ def _floquet(env_id, controller, settle, contraction=False, **env_kwargs):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("env_id", "controller"), [("lc_envs/ElasticArm-v0", "elastic-lc"),
-                                                     ("lc_envs/ElasticArm-v0", "cascaded")])
-def test_the_same_orbit_gives_the_same_multiplier_whatever_the_settling(env_id, controller):
+def test_the_same_orbit_gives_the_same_multiplier_whatever_the_settling():
     """10 and 30 s of settling reach the same orbit; its multiplier agrees within 5 %, with
     the decay of a perturbation followed over several periods, and within 10 % with the
-    contraction rate of finite perturbations in random directions."""
-    results = [_floquet(env_id, controller, settle, contraction=settle == 10.0) for settle in (10.0, 30.0)]
+    contraction rate of finite perturbations in random directions. (A check of the estimate,
+    on elastic-lc's orbit; the cascade's costs as much again and checks nothing more.)"""
+    results = [_floquet("lc_envs/ElasticArm-v0", "elastic-lc", settle, contraction=settle == 10.0)
+               for settle in (10.0, 30.0)]
     values = [r.floquet_max for r in results]
     assert all(v is not None for v in values), [r.check for r in results]
     assert max(values) <= 1.05 * min(values) and max(values) < 1.0

@@ -30,15 +30,12 @@ class CatalogueEntry:
         joints: the joints that move by default, base to tip.
         q_d: the desired configuration of those joints [rad].
         description: one line for tables.
-        friction: the plant's (f_v [N m s/rad], f_c [N m]) on every joint where the
-            catalogue replaces the URDF's ``<dynamics>`` (None: the URDF's).
     """
 
     urdf: str
     joints: tuple[str, ...]
     q_d: tuple[float, ...]
     description: str
-    friction: tuple[float, float] | None = None
 
 
 CATALOGUE: dict[str, CatalogueEntry] = {
@@ -59,10 +56,6 @@ CATALOGUE: dict[str, CatalogueEntry] = {
         tuple(f"arm_left_{i}_joint" for i in range(2, 8)),
         (0.4, 0.2, -1.0, 0.0, 0.0, 0.0),
         "PAL TALOS humanoid, left arm, 6 joints (gripper locked)",
-        # the URDF gives f_v = 1 N m s/rad and f_c = 1 N m on every joint, 4x FrictionArm's
-        # friction relative to the restoring torque of the default task: friction-lc at its
-        # default gains stalls there (docs/robots.md); FrictionArm's level instead
-        friction=(0.25, 0.25),
     ),
     "so101": CatalogueEntry(
         "so_arm_description/urdf/so101.urdf",
