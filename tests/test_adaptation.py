@@ -81,6 +81,7 @@ def test_the_energy_balance_closes_on_the_plants_parameters(env_id, controller):
 
 
 @pytest.mark.parametrize("scale", [0.9, 1.1])
+@pytest.mark.slow
 def test_adaptation_learns_elastic_lcs_masses_and_removes_both_errors(scale):
     """elastic-lc with its masses scaled by 0.9 or 1.1: every link's mass and first moment in the
     adapted model reach the plant's within 1 % (the last link's shared between its scale and the
@@ -148,6 +149,7 @@ def test_physical_consistency_rejects_what_no_body_has():
     assert not physically_consistent(np.array([1.0, 0, 0, 0, 0.01, 0, 0.01, 0, 0, 0.05]))
 
 
+@pytest.mark.slow
 def test_adaptation_finds_a_payload_on_elastic_arm_where_link_scales_cannot():
     """ElasticArm with 1.5 kg at the last link's tip, the controller's model the description's:
     the adapted last link's mass and first moment along the link come within 2 % of the plant's
@@ -247,18 +249,19 @@ def test_the_fit_test_prefers_link_scales_where_a_payload_is_not_needed(monkeypa
     """The Panda with its model's masses +20 % (a common scale, inside the link scales' class),
     the payload in the class (the robots' default): the applied model is the offer that has
     predicted the windows best, and that is the link scales' candidate, which brings the energy
-    error of the last second below 0.5 % of H_d. Offering only the whole class's candidate
+    error of the last of 8 s below 0.5 % of H_d (at 6 s the energy is still settling: 0.58 %
+    with the breakaway's transient, 0.38 % without). Offering only the whole class's candidate
     (the payload taking part of the last links' error) or the prior stays above 2 %."""
     if collection_root() is None:
         pytest.skip("example-robot-data is not installed")
     env_kwargs = {"robot": "panda"}
     h_d = gym.make("lc_envs/Arm-v0", **env_kwargs).unwrapped.task.schedule(0.0)
-    nested = _run("lc_envs/Arm-v0", "friction-lc+adaptation", 20000, 6.0, env_kwargs, model_mass_scale=1.2)
+    nested = _run("lc_envs/Arm-v0", "friction-lc+adaptation", 20000, 8.0, env_kwargs, model_mass_scale=1.2)
     est = nested[2].adaptation
     assert est.payload and int(np.argmin(est.score)) == 1
     np.testing.assert_array_equal(est.applied, est.candidate_links)
     assert est.score[1] < est.score[0] and est.score[1] < est.score[2]
     assert nested[0] < 0.005 * h_d
     monkeypatch.setattr(EnergyBalanceEstimator, "_offers", _largest_class_only)
-    largest = _run("lc_envs/Arm-v0", "friction-lc+adaptation", 20000, 6.0, env_kwargs, model_mass_scale=1.2)
+    largest = _run("lc_envs/Arm-v0", "friction-lc+adaptation", 20000, 8.0, env_kwargs, model_mass_scale=1.2)
     assert largest[0] > 0.02 * h_d

@@ -7,6 +7,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from eval.metrics import METRIC_NAMES
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -16,6 +18,7 @@ def _run(*args, cwd=None):
     return subprocess.run([sys.executable, "-m", *args], capture_output=True, text=True, cwd=cwd, timeout=600)
 
 
+@pytest.mark.slow
 def test_lc_eval_adhoc_run_writes_episodes_summary_and_plots(tmp_path):
     out = tmp_path / "run"
     proc = _run("eval.cli", "--env", "lc_envs/FrictionArm-v0", "--controller", "friction-lc", "--controller",

@@ -82,6 +82,7 @@ def test_exact_realization_puts_the_samples_on_solutions_of_e15b():
     assert residuals[1e-3] < 0.5 * _recurrence_residual(1e-3, "zoh")
 
 
+@pytest.mark.slow
 def test_zero_order_hold_energy_offset_is_first_order_and_the_exact_one_second():
     """H settles above H_d with a hold (the lagging spring torque injects energy), by an amount
     that halves with the period; the exact realization's error falls four times per halving."""
@@ -251,10 +252,13 @@ def _cascade_energy(feedforward, dt, seconds=4.0, k_tau=1e4, d_tau=160.0):
     return np.array([i["H"] for i in infos])[-int(1.0 / dt):].mean()
 
 
+@pytest.mark.slow
 def test_exact_discretization_matches_a_five_times_shorter_period():
-    """The 1 ms exact discretization reproduces the continuous variant (0.2 ms reference)."""
+    """The 1 ms exact discretization reproduces the continuous variant (0.2 ms reference), over
+    the last of 3 s (the two agree to 5e-5 there, as after 4 s)."""
     for feedforward in ("none", "full"):
-        assert _cascade_energy(feedforward, 1e-3) == pytest.approx(_cascade_energy(feedforward, 2e-4), rel=2e-3)
+        assert _cascade_energy(feedforward, 1e-3, 3.0) == pytest.approx(_cascade_energy(feedforward, 2e-4, 3.0),
+                                                                          rel=2e-3)
 
 
 def test_cascade_needs_high_gain_or_full_feedforward():

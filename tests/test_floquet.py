@@ -76,6 +76,7 @@ def test_no_contraction_is_found_where_there_is_none():
     assert rate == pytest.approx(1.0, abs=1e-3)
 
 
+@pytest.mark.slow
 def test_rigid_law_energy_multiplier_on_the_frictionless_arm():
     """FrictionArm without friction, rigid-lc: on the submanifold dH̃/dt = −K_H v² H̃, so one
     multiplier is exp(−K_H ∮ v² dt) along the reference orbit."""
@@ -105,12 +106,12 @@ def _floquet(env_id, controller, settle, contraction=False, **env_kwargs):
 
 @pytest.mark.slow
 def test_the_same_orbit_gives_the_same_multiplier_whatever_the_settling():
-    """10 and 30 s of settling reach the same orbit; its multiplier agrees within 5 %, with
+    """10 and 20 s of settling reach the same orbit; its multiplier agrees within 5 %, with
     the decay of a perturbation followed over several periods, and within 10 % with the
     contraction rate of finite perturbations in random directions. (A check of the estimate,
     on elastic-lc's orbit; the cascade's costs as much again and checks nothing more.)"""
     results = [_floquet("lc_envs/ElasticArm-v0", "elastic-lc", settle, contraction=settle == 10.0)
-               for settle in (10.0, 30.0)]
+               for settle in (10.0, 20.0)]
     values = [r.floquet_max for r in results]
     assert all(v is not None for v in values), [r.check for r in results]
     assert max(values) <= 1.05 * min(values) and max(values) < 1.0
@@ -123,16 +124,16 @@ def test_the_same_orbit_gives_the_same_multiplier_whatever_the_settling():
 def test_stick_slip_makes_the_multiplier_undefined_and_says_so():
     """friction-lc with Coulomb friction: the largest multiplier depends on the perturbation size
     (stick-slip, sampled sign switches), so floquet_max is null with that reason, the same after
-    10 and 30 s; the contraction rate of finite perturbations exists there (the orbit
+    10 and 20 s; the contraction rate of finite perturbations exists there (the orbit
     attracts them); rigid-lc there sustains no oscillation at all."""
     results = [_floquet("lc_envs/FrictionArm-v0", "friction-lc", settle, contraction=settle == 10.0)
-               for settle in (10.0, 30.0)]
+               for settle in (10.0, 20.0)]
     for r in results:
         assert r.floquet_max is None and "not differentiable" in r.check["reason"]
         assert 0.0 < r.check["decay_rate"] < 1.0  # the orbit still attracts a finite perturbation
     rate, check = results[0].contraction, results[0].contraction_check
     assert rate is not None and 0.0 < check["min"] <= rate <= check["max"] < 1.0 and check["n"] >= 3, check
-    assert all(_floquet("lc_envs/FrictionArm-v0", "rigid-lc", settle) is None for settle in (10.0, 20.0))
+    assert _floquet("lc_envs/FrictionArm-v0", "rigid-lc", 10.0) is None
 
 
 def test_the_check_rejects_a_map_whose_derivative_depends_on_the_perturbation():

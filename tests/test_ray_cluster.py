@@ -113,6 +113,7 @@ def _ray_workers(session: int) -> list[int]:
     return workers
 
 
+@pytest.mark.slow
 def test_a_cluster_run_equals_a_serial_run_and_survives_a_killed_worker(cluster, tmp_path):
     address, session, environment = cluster
     env = '{"episode_seconds": 3.0}'

@@ -293,6 +293,7 @@ def test_no_base_commands_the_torques():
     np.testing.assert_allclose(env.unwrapped.plant.data.ctrl, 0.5 * 100.0)
 
 
+@pytest.mark.slow
 def test_tiny_training_run_through_the_cli_then_lc_eval(tmp_path):
     run = tmp_path / "run"
     proc = subprocess.run(

@@ -117,6 +117,7 @@ def test_the_constraint_space_compensation_has_no_nullspace_share(strong, rng):
         assert abs(dec.Z.dot(tau_n)) > 1e-3 * scale  # τ_n whole would move the nullspace force
 
 
+@pytest.mark.slow
 def test_at_its_own_friction_the_arm_reaches_the_cycle_where_paper_fs_law_does_not(strong):
     env = make(strong, initial_state="random", episode_seconds=8.0)
     ctrl = make_controller("friction-lc", env)

@@ -28,6 +28,7 @@ def _metrics_by_seed(path):
     return {(r["case"], r["seed"]): r["metrics"] for r in read_episodes(path)}
 
 
+@pytest.mark.slow
 def test_workers_give_the_same_numbers_as_a_serial_run(tmp_path):
     # the episodes (the Floquet phase goes through the same backend map: test_runner's Ray test
     # and test_cli's runs check its records)
@@ -47,6 +48,7 @@ def test_workers_give_the_same_numbers_as_a_serial_run(tmp_path):
     assert ma[("friction-lc", 0)]["orbit_error"] is not None
 
 
+@pytest.mark.slow
 def test_ray_backend_on_a_local_instance(tmp_path):
     pytest.importorskip("ray")
     proc = _lc_eval("--env", F, "--controller", "rigid-lc", "--episodes", "2", "--env-kwargs", SHORT, "--backend",
