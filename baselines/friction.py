@@ -28,9 +28,12 @@ on ``Arm-v0``; ``FrictionArm-v0`` runs Paper F's law, where the friction is unkn
   (V_n's e = π − π̂ starts at the description's error, not at π); ``"zero"`` is Paper F's
   π̂(0) = 0, and ``pi_hat0`` gives any other start.
 - ``compensation="constraint"``: the friction of the motion along the submanifold,
-  τ_n = −Y(Zᵀ v) π̂, also in the constraint space: τ += τ_n − Nᵀ (Z τ_n), its constraint-space
-  share J^{+M}ᵀ τ_n (the nullspace share is f_n's −Z Y π̂, unchanged). On the cycle the moving
-  joints' friction has a component along x, a disturbance the sliding PID otherwise carries.
+  τ_n = −Y(Zᵀ v) min(π̂, 0), also in the constraint space: τ += τ_n − Nᵀ (Z τ_n), its
+  constraint-space share J^{+M}ᵀ τ_n (the nullspace share is f_n's −Z Y π̂, unchanged). On the
+  cycle the moving joints' friction has a component along x, a disturbance the sliding PID
+  otherwise carries. Only the estimate's dissipative part: an entry of π̂ beyond zero is not
+  friction but a model error the energy balance has put there (a payload, wrong masses), and
+  along x it is a disturbance.
   It is a feedforward of the cycle's own motion, not a feedback on ẋ: compensating −Y(q̇) π̂
   on every joint cancels the physical damping of x with a sampled force, which on a light,
   strongly damped link (f_v Δt / M_ii ≫ 1) is unstable; at the reference velocity q̇_r of the
@@ -121,9 +124,10 @@ class FrictionCompensatedController(AnalyticController):
         if gate > 0.0:  # breakaway: K_b g sgn⁺(v) Σ|Z_i| |π̂_c,i|
             f_n += g.K_b * gate * (1.0 if dec.v >= 0.0 else -1.0) * float(np.abs(dec.Z).dot(np.abs(self.pi_hat[n:])))
         tau0 = self.model.gravity(q)
-        if g.compensation == "constraint":  # τ_n = −Y(Zᵀ v) π̂ less its nullspace share (f_n has it)
+        if g.compensation == "constraint":  # τ_n = −Y(Zᵀ v) min(π̂, 0) less its nullspace share (f_n has it)
             qdot_n = dec.Z * dec.v
-            tau_n = -(qdot_n * self.pi_hat[:n] + np.sign(qdot_n) * self.pi_hat[n:])
+            pi_f = np.minimum(self.pi_hat, 0.0)
+            tau_n = -(qdot_n * pi_f[:n] + np.sign(qdot_n) * pi_f[n:])
             tau0 = tau0 + tau_n
             f_n -= float(dec.Z.dot(tau_n))
         tau = dec.task_torque(tau0, f_x, f_n, xdot_r=xdot_r)

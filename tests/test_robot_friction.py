@@ -89,7 +89,7 @@ def test_the_estimate_starts_at_the_descriptions_friction(strong):
 
 
 def test_the_constraint_space_compensation_has_no_nullspace_share(strong, rng):
-    """τ(constraint) − τ(nullspace) = τ_n − Nᵀ (Z τ_n), τ_n = −Y(Zᵀ v) π̂: its nullspace force
+    """τ(constraint) − τ(nullspace) = τ_n − Nᵀ (Z τ_n), τ_n = −Y(Zᵀ v) min(π̂, 0): its nullspace force
     Z Δτ is zero (the nullspace law is Paper F's), its constraint force J^{+M}ᵀ Δτ that of τ_n.
     Adding τ_n whole, the check's wrong twin, changes the nullspace force."""
     env = make(strong)
@@ -100,7 +100,7 @@ def test_the_constraint_space_compensation_has_no_nullspace_share(strong, rng):
         q = plant.task.q_bar + 0.05 * rng.standard_normal(n)
         qdot = rng.standard_normal(n)
         obs = np.concatenate([q, qdot, [plant.task.schedule(0.0)]])
-        pi = laws["constraint"].pi_prior * rng.uniform(0.5, 1.5, 2 * n)
+        pi = laws["constraint"].pi_prior * rng.uniform(-0.5, 1.5, 2 * n)  # some entries beyond 0
         torque = {}
         for mode, law in laws.items():
             law.reset(obs)
@@ -108,7 +108,8 @@ def test_the_constraint_space_compensation_has_no_nullspace_share(strong, rng):
             torque[mode] = law.act(obs)
         dec = laws["constraint"].task.nullspace.evaluate(q, qdot)
         qdot_n = dec.Z * dec.v
-        tau_n = -(qdot_n * pi[:n] + np.sign(qdot_n) * pi[n:])
+        pi_f = np.minimum(pi, 0.0)  # the dissipative part
+        tau_n = -(qdot_n * pi_f[:n] + np.sign(qdot_n) * pi_f[n:])
         delta = torque["constraint"] - torque["nullspace"]
         scale = np.abs(tau_n).max()
         assert abs(dec.Z.dot(delta)) < 1e-12 * scale
@@ -153,7 +154,8 @@ class LeakingCompensation(FrictionCompensatedController):
         tau = super()._act(q, qdot, h_d, link_torque)
         dec = self.task.nullspace.evaluate(q, qdot)
         qdot_n = dec.Z * dec.v
-        tau_n = -(qdot_n * pi_hat[:n] + np.sign(qdot_n) * pi_hat[n:])
+        pi_f = np.minimum(pi_hat, 0.0)
+        tau_n = -(qdot_n * pi_f[:n] + np.sign(qdot_n) * pi_f[n:])
         return tau + dec.N * float(dec.Z.dot(tau_n))
 
 
