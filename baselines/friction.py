@@ -40,11 +40,12 @@ on ``Arm-v0``; ``FrictionArm-v0`` runs Paper F's law, where the friction is unkn
   sliding PID it is too (docs/robots.md).
 - ``K_b > 0``: a breakaway force along the nullspace while the model measures an energy
   deficit (the gate g of :mod:`baselines.energy_gate`, 0 within 10 % of H_d),
-  f_n += K_b g sgn⁺(v) Σ_i |Z_i| |π̂_c,i|, sgn⁺(0) = +1: K_b times the estimated Coulomb
-  friction along the nullspace, with the motion. The pumping force −K_H H̃ v and the Coulomb
-  compensation sgn(q̇) vanish on an arm that static friction holds at rest (and at q̄ there is
-  no potential force either); this one does not. It raises H at the rate |v| times the force,
-  so the gate closes before H_d, and on the cycle the law is Paper F's, with its V_n.
+  f_n += K_b g sgn⁺(v) Σ_i |Z_i| max(−π̂_c,i, 0), sgn⁺(0) = +1: K_b times the estimated Coulomb
+  friction along the nullspace (the estimate's dissipative part, as above), with the motion.
+  The pumping force −K_H H̃ v and the Coulomb compensation sgn(q̇) vanish on an arm that
+  static friction holds at rest (and at q̄ there is no potential force either); this one does
+  not. It raises H at the rate |v| times the force, so the gate closes before H_d, and on the
+  cycle the law is Paper F's, with its V_n.
 
 With the description's friction compensated and the motion ∝ Zᵀ v on the cycle, the three
 act where a robot's own friction would take most of H_d per period (docs/robots.md).
@@ -121,8 +122,8 @@ class FrictionCompensatedController(AnalyticController):
         f_n = (-g.K_H * h_tilde * dec.v - float(dec.Z.dot(self.task.potential.gradient(q)))
                - float(zy.dot(self.pi_hat)))
         gate = deficit_gate(h, h_d) if g.K_b > 0.0 else 0.0
-        if gate > 0.0:  # breakaway: K_b g sgn⁺(v) Σ|Z_i| |π̂_c,i|
-            f_n += g.K_b * gate * (1.0 if dec.v >= 0.0 else -1.0) * float(np.abs(dec.Z).dot(np.abs(self.pi_hat[n:])))
+        if gate > 0.0:  # breakaway: K_b g sgn⁺(v) Σ|Z_i| max(−π̂_c,i, 0)
+            f_n += g.K_b * gate * (1.0 if dec.v >= 0.0 else -1.0) * float(np.abs(dec.Z).dot(np.maximum(-self.pi_hat[n:], 0.0)))
         tau0 = self.model.gravity(q)
         if g.compensation == "constraint":  # τ_n = −Y(Zᵀ v) min(π̂, 0) less its nullspace share (f_n has it)
             qdot_n = dec.Z * dec.v

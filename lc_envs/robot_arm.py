@@ -329,7 +329,12 @@ class RobotArmEnv(RobotPlant, FrictionArmEnv):
         """Warn where the description's friction takes more than H_d per period of the default
         cycle: friction-lc compensates it from its prior (``friction_prior="description"``, the
         default here), but Paper F's zero prior would have to learn all of it, and friction
-        beyond the description's is left to the adaptation at that rate."""
+        beyond the description's is left to the adaptation at that rate.
+
+        The defaults of amplitude and period do not follow the friction: with the prior every
+        arm measured reaches the cycle at the default amplitude, the flying arm at 10.6 H_d per
+        period included, and three times the amplitude helps only the zero prior (which then
+        moves but ends 2-5 % off H_d) and not twice the described Coulomb friction (docs/robots.md)."""
         if self.plant_kwargs:  # the description's plant warns
             return
         h_d = self.config.schedule(0.0)
@@ -346,16 +351,21 @@ class RobotArmEnv(RobotPlant, FrictionArmEnv):
                 "Coulomb share", stacklevel=5)
 
     def _check_damping(self, q: np.ndarray) -> None:
-        """Warn where the plant's viscous friction on a light link is faster than MuJoCo's
-        explicit RK4 integrates at the physics step: the simulation may diverge (the episode
-        then ends with ``truncated=True``; the joint's Coulomb friction can keep it tame)."""
+        """Warn where the plant's viscous friction is faster than MuJoCo's explicit RK4
+        integrates at the physics step: the simulation may diverge (the episode then ends with
+        ``truncated=True``; the joints' Coulomb friction can keep it tame). The rate is the
+        largest eigenvalue of M⁻¹ diag(f_v) at q, not f_v,i / M_ii: on iCub's arm the coupled
+        links are damped twice as fast as any joint alone (3.9e3 against 1.9e3 1/s)."""
         dt = self.model.opt.timestep
-        inertia = np.diag(self.dynamics.mass_matrix(q))
-        rates = self.viscous_friction / inertia
-        i = int(np.argmax(rates))
-        if rates[i] * dt > DAMPING_STEP_LIMIT:
+        chol = np.linalg.cholesky(self.dynamics.mass_matrix(q))
+        root = np.sqrt(self.viscous_friction)
+        # the eigenvalues of M⁻¹ D are those of D½ M⁻¹ D½ (symmetric), with M⁻¹ from the Cholesky factor
+        scaled = np.linalg.solve(chol, np.diag(root))
+        rates, modes = np.linalg.eigh(scaled.T.dot(scaled))
+        if rates[-1] * dt > DAMPING_STEP_LIMIT:
+            i = int(np.argmax(np.abs(modes[:, -1])))
             warnings.warn(
-                f"viscous_friction: joint {self.link_joints[i]!r} damps its link at {rates[i]:.3g} 1/s "
-                f"(f_v = {self.viscous_friction[i]:g} N m s/rad on {inertia[i]:.3g} kg m^2), faster than RK4 integrates "
+                f"viscous_friction: the arm's viscous friction damps it at {rates[-1]:.3g} 1/s (its fastest mode, mostly "
+                f"joint {self.link_joints[i]!r}: f_v = {self.viscous_friction[i]:g} N m s/rad), faster than RK4 integrates "
                 f"at physics_dt = {dt:g} s: the simulation may diverge; a smaller physics_dt (a divisor of control_dt) "
                 "or viscous_friction helps", stacklevel=5)

@@ -323,8 +323,27 @@ def test_a_revolute_joint_without_a_range_has_no_limits(tmp_path):
 def test_a_pose_near_a_limit_and_a_stiff_damping_warn():
     with pytest.warns(UserWarning, match="joint 'j2' sits 0.1 rad from its limit"):
         make(ARM, robot=THREE_LINK, q_d=[0.0, 2.4, 0.0])
-    with pytest.warns(UserWarning, match="viscous_friction: joint 'j3' damps its link"):
+    with pytest.warns(UserWarning, match="viscous_friction: the arm's viscous friction damps it at .* mostly joint 'j3'"):
         make(ARM, robot=THREE_LINK, viscous_friction=[0.05, 0.05, 50.0])
+
+
+def test_the_damping_warning_reads_the_arms_fastest_mode():
+    # viscous friction at half the per-joint limit on every joint (f_v,i / M_ii physics_dt = 0.5):
+    # joint by joint RK4 would integrate it, but the coupled links' fastest mode of M⁻¹ diag(f_v)
+    # is 19 times faster, and the plant diverges within milliseconds, as the warning says
+    plant = make(ARM, robot=THREE_LINK).unwrapped
+    inertia = np.diag(plant.dynamics.mass_matrix(plant.task.q_bar))
+    viscous = (0.5 / plant.model.opt.timestep * inertia).tolist()
+    with pytest.warns(UserWarning, match=r"damps it at 9\.[34]\de\+03 1/s"):
+        env = gym.make(ARM, robot=THREE_LINK, viscous_friction=viscous, coulomb_friction=0.0)
+    fine = make(ARM, robot=THREE_LINK, viscous_friction=viscous, coulomb_friction=0.0, physics_dt=1e-4)
+    for e, diverges in ((env, True), (fine, False)):
+        obs, _ = e.reset(seed=0)
+        for _ in range(100):
+            obs, _, _, truncated, info = e.step(e.unwrapped.dynamics.gravity(obs[:3]).astype(np.float32))
+            if truncated:
+                break
+        assert info["diverged"] == diverges
 
 
 def test_the_default_oscillation_fits_the_motors():

@@ -1,9 +1,10 @@
-"""friction-lc at a robot's own friction (baselines/friction.py): the description's friction as
-the estimate's prior, its compensation in the constraint space too, and the breakaway force
-where friction holds the arm. The arm is ``tests/data/three_link.urdf`` with the friction of
-the strongly damped arms of example-robot-data (f_v = 2 N m s/rad, f_c = 1 N m on every joint:
-1.3 H_d per period of the default cycle); each check is paired with the law that lacks the
-part it checks, which must fail it."""
+"""friction-lc at a robot's own friction (baselines/friction.py), and the plant's dry friction
+it meets (lc_envs/robots/mjcf.py): the description's friction as the estimate's prior, its
+compensation in the constraint space too, and the breakaway force where friction holds the
+arm. The arm is ``tests/data/three_link.urdf`` with the friction of the strongly damped arms
+of example-robot-data (f_v = 2 N m s/rad, f_c = 1 N m on every joint: 1.3 H_d per period of
+the default cycle); each check is paired with the law (or the friction constraint) that
+lacks the part it checks, which must fail it."""
 
 from __future__ import annotations
 
@@ -11,6 +12,7 @@ import os
 import warnings
 
 import gymnasium as gym
+import mujoco
 import numpy as np
 import pytest
 
@@ -68,6 +70,36 @@ def tail(env, ctrl, seed: int, seconds: float, window: float = 3.0) -> tuple[flo
     h_d = env.unwrapped.task.schedule(0.0)
     return (float(np.sqrt(np.mean(np.square(h_tilde[-n:])))) / h_d, float(np.sqrt(np.mean(np.square(x[-n:])))),
             np.array(gate))
+
+
+def sliding_friction(env, timeconst: float | None = None) -> np.ndarray:
+    """The plant's dry-friction force while each joint slides (|q̇| > 0.05 rad/s), in units of
+    its f_c, on the mean over 0.4 s of square-wave torques of 1.5 f_c on top of gravity
+    (``timeconst``: the friction constraint's time constant instead of the plant's)."""
+    plant = env.unwrapped
+    model, data, dofs, f_c = plant.model, plant.data, plant.link_dofs, plant.coulomb_friction
+    if timeconst is not None:
+        model.dof_solref[dofs, 0] = timeconst
+    env.reset(seed=0)
+    phases = np.arange(dofs.size)
+    force, qdot = [], []
+    for k in range(400):
+        data.ctrl[:] = plant.dynamics.gravity(data.qpos[dofs]) + 1.5 * f_c * np.sign(np.sin(2 * np.pi * k / 400 + phases))
+        mujoco.mj_step(model, data)
+        force.append(data.qfrc_constraint[dofs].copy())
+        qdot.append(data.qvel[dofs].copy())
+    force, qdot = np.array(force), np.array(qdot)
+    sliding = np.abs(qdot) > 0.05
+    assert sliding.mean(axis=0).min() > 0.3  # every joint slides, both ways
+    share = -force * np.sign(qdot) / f_c
+    return np.array([share[sliding[:, j], j].mean() for j in range(dofs.size)])
+
+
+def test_the_plants_dry_friction_is_the_descriptions_coulomb_friction(strong):
+    # f_c sgn(q̇) while sliding, as the URDF states and the prior compensates; at MuJoCo's default
+    # time constant (0.02 s) the soft friction constraint lets these links slide against 71-89 % of it
+    np.testing.assert_allclose(sliding_friction(make(strong, viscous_friction=0.0)), 1.0, atol=0.02)
+    assert sliding_friction(make(strong, viscous_friction=0.0), timeconst=0.02).min() < 0.95
 
 
 def test_the_estimate_starts_at_the_descriptions_friction(strong):

@@ -7,6 +7,14 @@ explicitly: no inertia is computed from geometry, so the plant and the controlle
 nominal model agree to rounding. Contacts are disabled (the papers' plants have none); the
 joint limits of the URDF are the plant's hard stops.
 
+The joint friction is the URDF's ``<dynamics damping friction>``: MuJoCo's ``damping`` and
+``frictionloss``. MuJoCo's dry friction is a soft constraint; at its default time constant
+(``solreffriction`` 0.02 s) a light link under strong friction slides against less than f_c
+(on hextilt's flying arm, 0.1 N m on 1.7e-3 kg m², 17 % less while it slides), which is not
+the Coulomb friction f_c sgn(q̇) the URDF states. The plant's time constant is
+:data:`FRICTION_TIMECONST` (there the sliding friction is within 2 % of f_c; docs/robots.md),
+and at least two physics steps, the smallest MuJoCo's documentation advises.
+
 Visuals, per body (a moving joint and the links locked to it, or the fixed base): its STL/OBJ
 visual meshes where every one of them resolves; else its collision meshes where those all
 resolve to STL/OBJ (MuJoCo cannot read Collada: the Panda's visual meshes are .dae, its
@@ -36,13 +44,17 @@ import pinocchio as pin
 
 from lc_envs.robots.description import ArmDescription, Visual
 
-__all__ = ["ROTOR_GROUP", "arm_spec", "compile_arm", "rotor_joint", "spring_tendon"]
+__all__ = ["FRICTION_TIMECONST", "ROTOR_GROUP", "arm_spec", "compile_arm", "rotor_joint", "spring_tendon"]
 
 LINK_RGBA = (0.55, 0.6, 0.68, 1.0)
 #: the geom group of the elastic plants' rotors: MuJoCo's default rendering shows groups 0-2 only
 ROTOR_GROUP = 3
 ROTOR_RGBA = (0.8, 0.5, 0.2, 1.0)
 MESH_EXTENSIONS = (".stl", ".obj")
+#: the time constant [s] of the joints' dry-friction constraint (``solreffriction``): two steps
+#: of the default physics step; on TIAGo's wrist (4e-6 kg m² under 1 N m s/rad and 1 N m, which
+#: needs physics_dt = 1e-4) RK4 diverges at 2e-4 and 5e-4 s and not at 1e-3 s or above
+FRICTION_TIMECONST = 2e-3
 
 
 def rotor_joint(joint: str) -> str:
@@ -101,7 +113,8 @@ def arm_spec(arm: ArmDescription, q_view: np.ndarray, timestep: float = 1e-3,
         body.add_joint(name=arm.joint_names[j - 1], type=mujoco.mjtJoint.mjJNT_HINGE, axis=arm.axis(j),
                        limited=mujoco.mjtLimited.mjLIMITED_TRUE if limited else mujoco.mjtLimited.mjLIMITED_FALSE,
                        range=[arm.lower[j - 1], arm.upper[j - 1]] if limited else [0.0, 0.0],
-                       damping=0.0 if elastic else arm.damping[j - 1], frictionloss=0.0 if elastic else arm.friction[j - 1])
+                       damping=0.0 if elastic else arm.damping[j - 1], frictionloss=0.0 if elastic else arm.friction[j - 1],
+                       solref_friction=[max(FRICTION_TIMECONST, 2.0 * timestep), 1.0])
         bodies.append(body)
     _add_visuals(spec, arm, bodies, radius, meshes)
 
