@@ -25,6 +25,11 @@ compensates. Like the paper's simulation, this design assumes no torque limit: a
 K_τ = 1e8 the first milliseconds need motor torques of order 1e5 N m.
 
 τ̇_des and τ̈_des come from the model along the Taylor curve (:mod:`baselines.derivatives`).
+
+Option ``identify_drive`` (beyond the paper): the torque loop, the spring torque it tracks
+and the one the adaptation balances use the K and B the motors' momentum balance determines
+(:mod:`baselines.drive_identification`); the outer loop's potential keeps the description's
+springs (the rigid design's task).
 """
 
 from __future__ import annotations
@@ -64,6 +69,7 @@ class CascadedController(AnalyticController):
         self.rigid.model, self.rigid.task = self.model, self.task
         self.loop = SpringTorqueLoop(self.K, self.B, g.K_tau, g.D_tau, self.dt, g.discretization)
         self._tau_des_ddot_prev = np.full(len(self.K), np.nan)  # no previous tick yet
+        self._identify_drive(self.K, self.B)
 
     def _drive_torque(self, parts: tuple[np.ndarray, ...], command: np.ndarray) -> np.ndarray:
         return self.K * (parts[2] - parts[0])
@@ -71,6 +77,13 @@ class CascadedController(AnalyticController):
     def _model_changed(self) -> None:
         super()._model_changed()
         self.rigid.task = self.task
+
+    def _set_drive(self, motor_inertia: np.ndarray, stiffness: np.ndarray) -> None:
+        if np.array_equal(stiffness, self.K) and np.array_equal(motor_inertia, self.B):
+            return
+        g = self.gains
+        self.K, self.B = stiffness.copy(), motor_inertia.copy()
+        self.loop = SpringTorqueLoop(self.K, self.B, g.K_tau, g.D_tau, self.dt, g.discretization)
 
     def _reset(self, q: np.ndarray, qdot: np.ndarray, theta: np.ndarray, theta_dot: np.ndarray) -> None:
         self._tau_des_ddot_prev = np.full(len(self.K), np.nan)

@@ -48,6 +48,13 @@ scales as 1/|Z|, the α torques as 1/|Z|². The nullspace decomposition uses the
 the unnormalized generalized cross product of J's rows instead (|Z| ≈ 0.49 at q* on the
 ElasticArm), α → α/|Z_cross|², which is the convention of a reader who takes Z as the cross
 product the paper suggests. Nothing else in the law depends on the normalization.
+
+Option ``identify_drive`` (beyond the paper): K and B are the description's until the motors'
+momentum balance determines them (:mod:`baselines.drive_identification`); from then on the
+potential U(η, q), the torque loop, the spring torque K(θ − q) that the adaptation balances
+and η_d use the identified ones. η_d follows K, K(η_d − q*) = K₀(η_d,0 − q*): the springs
+hold the links at q* with the gravity torque the description's set point holds them with
+(unless a set point is given).
 """
 
 from __future__ import annotations
@@ -92,6 +99,12 @@ class ElasticLimitCycleController(AnalyticController):
                              f"submanifold near q̄ = {self.task.q_bar.tolist()}; choose a set point nearer the "
                              f"environment's η_d = {plant.eta_d.tolist()}") from None
         self.loop = SpringTorqueLoop(self.K, self.B, g.K_tau, g.D_tau, self.dt, g.discretization)
+        # η_d follows the springs unless a set point is given: K(η_d − q*) = g(q*) holds the links
+        # at q* with the gravity torque of the description, whatever K is identified
+        set_point = g.eta_d is not None or getattr(plant.config, "eta_d", None) is not None
+        self._q_star = None if set_point else plant.task.q_bar
+        self._held_torque = self.K * (self.eta_d - plant.task.q_bar)
+        self._identify_drive(self.K, self.B)
         self.eta = self.eta_d.copy()
         self.eta_dot = np.zeros(len(self.eta_d))
         self.q_bar = self.q_bar_d.copy()
@@ -112,6 +125,19 @@ class ElasticLimitCycleController(AnalyticController):
     def _model_changed(self) -> None:
         super()._model_changed()
         self.q_bar_d = self.minimizer.solve(self.potential, self.q_bar_d)
+
+    def _set_drive(self, motor_inertia: np.ndarray, stiffness: np.ndarray) -> None:
+        if np.array_equal(stiffness, self.K) and np.array_equal(motor_inertia, self.B):
+            return
+        g = self.gains
+        self.K, self.B = stiffness.copy(), motor_inertia.copy()
+        if self._q_star is not None:  # the springs hold the links at q*, as the plant's η_d does
+            self.eta_d = self._q_star + self._held_torque / self.K
+        eta = self.potential.eta
+        self.potential = ElasticPotential(self.model, self.K, self.eta_d)
+        self.loop = SpringTorqueLoop(self.K, self.B, g.K_tau, g.D_tau, self.dt, g.discretization)
+        self.q_bar_d = self.minimizer.solve(self.potential, self.q_bar_d)
+        self.potential.eta = eta
 
     # --- pieces of the control law ----------------------------------------------------------
 

@@ -22,7 +22,7 @@ import numpy as np
 from lc_envs.registration import Plant
 from lc_envs.validation import as_matrix_spd, as_scalar, as_vector, check_keys, numeric_array
 
-__all__ = ["CascadedGains", "ElasticGains", "FrictionGains", "Gains", "RigidGains", "default_gains"]
+__all__ = ["CascadedGains", "DriveGains", "ElasticGains", "FrictionGains", "Gains", "RigidGains", "default_gains"]
 
 
 # --- what a gain may be ----------------------------------------------------------------------
@@ -243,7 +243,30 @@ class FrictionGains(Gains):
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
-class ElasticGains(Gains):
+class DriveGains(Gains):
+    """The options of the elastic-joint controllers' drive identification
+    (:mod:`baselines.drive_identification`): K and B from the motors' momentum balance.
+
+    Attributes:
+        identify_drive: identify the springs' K and the motors' B online.
+        drive_window: length of one window of the momentum balance [s].
+        drive_blend: length of its rising and falling blocks [s].
+        drive_prior: prior standard deviation of K and B, relative to the description's.
+        drive_noise: floor of the standard deviation of one window's balance [N m s].
+        drive_threshold: posterior relative standard deviation below which an estimate is used.
+    """
+
+    identify_drive: bool = flag(False, doc="identify K and B from the motors' momentum balance")
+    drive_window: float = scalar(0.1, unit="s", strict=True, doc="length of a window of the momentum balance")
+    drive_blend: float = scalar(0.02, unit="s", strict=True, doc="rising and falling block of a window")
+    drive_prior: float = scalar(0.3, strict=True, doc="prior relative standard deviation of K and B")
+    drive_noise: float = scalar(1e-6, unit="N m s", strict=True, doc="floor of a window's balance noise")
+    drive_threshold: float = scalar(0.002, strict=True,
+                                    doc="posterior relative std below which an estimate of K or B is used")
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class ElasticGains(DriveGains):
     """``elastic-lc`` (Paper E (12)-(14))."""
 
     controller: ClassVar[str] = "elastic-lc"
@@ -265,7 +288,7 @@ class ElasticGains(Gains):
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
-class CascadedGains(Gains):
+class CascadedGains(DriveGains):
     """``cascaded`` (Paper E Sec. V): the rigid design tracked through the springs."""
 
     controller: ClassVar[str] = "cascaded"

@@ -47,6 +47,7 @@ import numpy as np
 import pinocchio as pin
 
 from baselines.adaptation import EnergyBalanceEstimator
+from baselines.drive_identification import DriveBalanceEstimator
 from baselines.gains import Gains, default_gains
 from baselines.protocol import check_unwrapped_spaces
 from lc_envs.base_env import LimitCycleEnv
@@ -115,6 +116,11 @@ class AnalyticController(ABC):
         if given and not adaptive:
             raise ValueError(f"{self.name}: {', '.join(given)} set(s) the model adaptation, which is off: use the design "
                              f"'{self.name}+adaptation' (or adaptation=True)")
+        given = [k for k in overrides if k.startswith("drive_")]
+        if given and not getattr(self.gains, "identify_drive", False):
+            raise ValueError(f"{self.name}: {', '.join(given)} set(s) the drive identification, which is off: "
+                             "pass identify_drive=True")
+        self._given = frozenset(overrides)
         # an adapting controller rescales its model in place: it needs a copy of its own
         own = adaptive or not self.gains.nominal_model
         self.model = source.dynamics.perturbed(self.gains.model_mass_scale) if own else source.dynamics
@@ -125,6 +131,9 @@ class AnalyticController(ABC):
         self._batch: list[AnalyticController] = []
         #: the model's online correction (None unless ``adaptation``)
         self.adaptation: EnergyBalanceEstimator | None = None
+        #: the drive's identification on an elastic-joint arm (None unless ``identify_drive``;
+        #: the elastic controllers start it, :meth:`_identify_drive`)
+        self.drive: DriveBalanceEstimator | None = None
         if adaptive:
             # even numbers of control periods (Simpson's rule): a default is rounded to the nearest,
             # a value given must be one, and a window must outlast its boundary block
@@ -157,6 +166,9 @@ class AnalyticController(ABC):
         if self.adaptation is not None:
             self.adaptation.reset()
             self._set_link_parameters(self.adaptation.link_parameters())
+        if self.drive is not None:
+            self.drive.reset()
+            self._set_drive(*self.drive.prior.T)
         self._reset(*parts)
         self._last = {}
         self._ready = True
@@ -179,7 +191,7 @@ class AnalyticController(ABC):
                                  f"got {link_torque.tolist()}")
         parts = tuple(obs[s] for s in self._parts)
         saved = self._save()
-        phi = None
+        phi = drive = None
         try:
             u = self._act(*parts, float(obs[self._h_d_index]), link_torque)
             if not math.isfinite(u.dot(u)) and not np.isfinite(u).all():
@@ -190,12 +202,16 @@ class AnalyticController(ABC):
                     raise ValueError(f"{self.name}: the internal state {name} would become non-finite at this state")
             if self.adaptation is not None:  # after the torques: a failed tick leaves it untouched
                 phi = self.adaptation.tick(parts[0], parts[1], self._drive_torque(parts, self.adaptation.tau))
+            if self.drive is not None:  # E(3b)'s momentum balance: θ̇ and the deflection θ − q
+                drive = self.drive.tick(parts[3], parts[2] - parts[0])
         except Exception:
             self._restore(saved)
             raise
         if phi is not None:
             self._set_link_parameters(phi)
-        if self.adaptation is not None:
+        if drive is not None:
+            self._set_drive(*drive)
+        if self.adaptation is not None or self.drive is not None:
             self._parts_now = parts
             self.command_sent(u)
         return u
@@ -213,9 +229,11 @@ class AnalyticController(ABC):
         """Tell the controller the motor torques [N m] sent at this tick, when they differ from
         what :meth:`act` returned (a residual added to them): an adapting controller balances
         the energy with them (clipped to the limits, as the plant applies them)."""
+        applied = np.clip(u, self.action_low, self.action_high)
         if self.adaptation is not None:
-            self.adaptation.start_torque(self._drive_torque(self._parts_now,
-                                                            np.clip(u, self.action_low, self.action_high)))
+            self.adaptation.start_torque(self._drive_torque(self._parts_now, applied))
+        if self.drive is not None:
+            self.drive.start_torque(applied)
 
     def _drive_torque(self, parts: tuple[np.ndarray, ...], command: np.ndarray) -> np.ndarray:
         """The torque the drive applies to the links [N m] at the measured state, under a held
@@ -230,6 +248,22 @@ class AnalyticController(ABC):
         for jid, row in enumerate(phi, start=1):
             model.inertias[jid] = pin.Inertia.FromDynamicParameters(row)
         self._model_changed()
+
+    def _identify_drive(self, stiffness: np.ndarray, motor_inertia: np.ndarray) -> None:
+        """Start the drive's identification (``identify_drive``) from the description's K and B."""
+        g = self.gains
+        if not g.identify_drive:
+            return
+        blend, window = (self._even_ticks(name, name in self._given) for name in ("drive_blend", "drive_window"))
+        if window <= 2 * blend:
+            raise ValueError(f"{self.name}: drive_window ({window * self.dt:g} s) must be longer than twice drive_blend "
+                             f"({blend * self.dt:g} s)")
+        self.drive = DriveBalanceEstimator(stiffness, motor_inertia, self.dt, window, blend, g.drive_prior,
+                                           g.drive_noise, g.drive_threshold)
+
+    def _set_drive(self, motor_inertia: np.ndarray, stiffness: np.ndarray) -> None:
+        """Use these B [kg m²] and K [N m/rad] in the control law (the elastic controllers)."""
+        raise NotImplementedError(f"{self.name} has no elastic drive")
 
     def _model_changed(self) -> None:
         """Refresh the model-dependent parts after the model's parameters changed (the task's q̄
@@ -283,6 +317,8 @@ class AnalyticController(ABC):
         state = {name: np.array(getattr(self, name), dtype=float, copy=True) for name in self.state_attributes}
         if self.adaptation is not None:
             state.update({f"_adaptation.{k}": v for k, v in self.adaptation.state_dict().items()})
+        if self.drive is not None:
+            state.update({f"_drive.{k}": v for k, v in self.drive.state_dict().items()})
         return state
 
     def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
@@ -292,7 +328,8 @@ class AnalyticController(ABC):
             ValueError: naming the keys the state lacks.
         """
         needed = [*self.state_attributes, *(f"_adaptation.{k}" for k in
-                                            (self.adaptation.state_keys if self.adaptation is not None else ()))]
+                                            (self.adaptation.state_keys if self.adaptation is not None else ())),
+                  *(f"_drive.{k}" for k in (self.drive.state_keys if self.drive is not None else ()))]
         missing = [k for k in needed if k not in state]
         if missing:
             raise ValueError(f"{self.name}: the state lacks {', '.join(missing)} (a state_dict of another controller?)")
@@ -301,6 +338,9 @@ class AnalyticController(ABC):
         if self.adaptation is not None:
             self.adaptation.load_state_dict({k: state[f"_adaptation.{k}"] for k in self.adaptation.state_keys})
             self._set_link_parameters(self.adaptation.link_parameters())
+        if self.drive is not None:
+            self.drive.load_state_dict({k: state[f"_drive.{k}"] for k in self.drive.state_keys})
+            self._set_drive(*self.drive.in_use.T)
 
     def check_env(self, env) -> None:
         """Raise ValueError if ``env`` is not an environment of the kind the controller was built for.
@@ -347,7 +387,7 @@ class AnalyticController(ABC):
         return (actions[0] if single else actions), state
 
     def _fresh_copy(self) -> AnalyticController:
-        if self.adaptation is not None:  # the model changes with the episode's estimate
+        if self.adaptation is not None or self.drive is not None:  # the model changes with the episode's estimate
             clone = copy.deepcopy(self)
             clone._batch = []
             return clone

@@ -80,15 +80,16 @@ def test_residual_observations_and_actions_ignore_the_plants_task_info(rid, mode
     assert np.isfinite(seeing[0]).all()
 
 
-@pytest.mark.parametrize(("env_id", "controller"), [
-    ("lc_envs/FrictionArm-v0", "friction-lc+adaptation"), ("lc_envs/FrictionArm-v0", "rigid-lc+adaptation"),
-    ("lc_envs/ElasticArm-v0", "elastic-lc+adaptation"), ("lc_envs/ElasticArm-v0", "cascaded+adaptation")])
-def test_adapting_controllers_act_from_the_measured_state_alone(env_id, controller):
+@pytest.mark.parametrize(("env_id", "controller", "options"), [
+    ("lc_envs/FrictionArm-v0", "friction-lc+adaptation", {}), ("lc_envs/FrictionArm-v0", "rigid-lc+adaptation", {}),
+    ("lc_envs/ElasticArm-v0", "elastic-lc+adaptation", {}), ("lc_envs/ElasticArm-v0", "cascaded+adaptation", {}),
+    ("lc_envs/ElasticArm-v0", "elastic-lc+adaptation", {"identify_drive": True})])
+def test_adapting_controllers_act_from_the_measured_state_alone(env_id, controller, options):
     """An adapting controller's commands depend on the observation and its own state only: the
     same observations give the same commands whatever the plant's info holds (the controller
     never receives it), and the estimate moves (the check is not vacuous)."""
     env = gym.make(env_id, initial_state="random", obs_noise=0.001, max_episode_steps=-1)
-    ctrl = make_controller(controller, env, model_mass_scale=1.15)
+    ctrl = make_controller(controller, env, model_mass_scale=1.15, **options)
     obs, _ = env.reset(seed=4)
     ctrl.reset(obs)
     observations, commands = [obs], []
@@ -97,11 +98,13 @@ def test_adapting_controllers_act_from_the_measured_state_alone(env_id, controll
         commands.append(u)
         obs, *_ = env.step(u)
         observations.append(obs)
-    replay = make_controller(controller, env, model_mass_scale=1.15)
+    replay = make_controller(controller, env, model_mass_scale=1.15, **options)
     replay.reset(observations[0])
     again = [replay.act(o) for o in observations[:-1]]
     np.testing.assert_array_equal(np.array(commands), np.array(again))
     assert np.abs(ctrl.adaptation.estimate[:ctrl.adaptation.n] - 1.0).max() > 0.0
+    if ctrl.drive is not None:
+        assert np.abs(ctrl.drive.estimate[:, :2] / ctrl.drive.prior - 1.0).max() > 0.0
 
 
 @pytest.mark.parametrize(("rid", "rule", "kwargs"), [(rid, rule, kwargs) for designs in RULE_DESIGNS.values()
