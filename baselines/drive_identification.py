@@ -118,7 +118,7 @@ class DriveBalanceEstimator:
 
     def start_torque(self, tau: np.ndarray) -> None:
         """The motor command [N m] sent at this tick, held until the next."""
-        self._sent = np.roll(self._sent, 1, axis=0)
+        self._sent[1:] = self._sent[:-1]  # numpy copies overlapping slices correctly
         self._sent[0] = tau
 
     def tick(self, theta_dot: np.ndarray, deflection: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:

@@ -32,14 +32,14 @@ from lc_envs.robots import CATALOGUE
 BLOCKS = 10
 
 
-def bench(env_id: str, name: str, steps: int, **env_kwargs) -> tuple[float, float, float]:
+def bench(env_id: str, name: str, steps: int, options: dict | None = None, **env_kwargs) -> tuple[float, float, float]:
     """(µs of the raw physics, of act, of env.step) per control tick, measured in turns.
 
     Blocks of closed-loop ticks alternate with blocks of raw ``mj_step`` x frame_skip on a
     copy of the plant's data, so that the ratios hold however the machine's speed drifts.
     """
     env = make_env(env_id, episode_seconds=1e9, **env_kwargs).unwrapped
-    ctrl = make_controller(name, env)
+    ctrl = make_controller(name, env, **(options or {}))
     obs, _ = env.reset(seed=0)
     ctrl.reset(obs)
     raw_data = mujoco.MjData(env.model)
@@ -93,13 +93,17 @@ def main(argv: list[str] | None = None) -> None:
           "env.step / raw | act / raw | closed loop / raw |")
     print("|---|---|---|---|---|---|---|---|---|")
     if args.robots:
-        rows = [(env_id, name, {"robot": robot}, f"{env_id} ({robot})")
+        rows = [(env_id, name, {}, {"robot": robot}, f"{env_id} ({robot})")
                 for robot in CATALOGUE for env_id, name in ((ARM, "friction-lc"), (ELASTIC_JOINT_ARM, "elastic-lc"))]
     else:
-        rows = [(env_id, n + suffix, {}, env_id)
+        rows = [(env_id, n + suffix, {}, {}, env_id)
                 for env_id in PLANT_IDS for n in controller_names(env_id) for suffix in ("", ADAPTATION_SUFFIX)]
-    for env_id, name, kwargs, label in rows:
-        raw, act, step = bench(env_id, name, args.steps, **kwargs)
+        # the elastic drive's identification on top of the adaptation (design elastic-lc+adaptation+drive)
+        rows += [(env_id, n + ADAPTATION_SUFFIX, {"identify_drive": True}, {}, env_id)
+                 for env_id in PLANT_IDS for n in controller_names(env_id) if n in ("elastic-lc", "cascaded")]
+    for env_id, name, options, kwargs, label in rows:
+        raw, act, step = bench(env_id, name, args.steps, options, **kwargs)
+        name += "+drive" if options else ""
         print(f"| {label} | {name} | {raw:.1f} | {step:.1f} | {act:.1f} | {act + step:.1f} | "
               f"{step / raw:.2f} | {act / raw:.2f} | {(act + step) / raw:.2f} |")
 
