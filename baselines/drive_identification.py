@@ -26,12 +26,14 @@ cycle). Windows follow each other without overlap, each adds one row per joint.
 
 **An unknown delay.** A motor that applies the command of s control periods earlier makes
 the balance with the command as sent wrong, and the error goes into K and B (under
-``delay-3``, 5 % on ElasticArm's third joint, and the energy error from 0.025 to 0.08 J).
-A first-order correction, d (τ̄_m,A − τ̄_m,B), is not enough: the sampled torque loop's
-command changes within a few periods. The balance is kept for every whole delay s = 0 …
+``delay-3``, 5 % on ElasticArm's third joint, and the energy error from 0.025 to 0.047 J on
+the mean of five starts, 5.4× on one). A first-order correction, d (τ̄_m,A − τ̄_m,B) with d a
+nuisance parameter, is not enough (K3 stayed 5 % off): the sampled torque loop's command
+changes within a few periods. The balance is kept for every whole delay s = 0 …
 :data:`MAX_DELAY` periods at once (the same rows, ∫ w τ_m(t − s Δt) dt on the right), and the
-delay whose fit leaves the smallest residual over all joints is the drive's (without a delay
-the residual is 1e-6 of the balance, with the wrong one 1e-3: docs/designs.md).
+delay whose fit leaves the smallest residual over all joints is the drive's (on ElasticArm's
+cycle the fit's residual is 3e-6 of the balance's size without a delay, and 2e-3 under
+``delay-3`` with the command as sent).
 
 **Estimate.** Per joint the posterior mean under a Gaussian prior at the description's
 (B_i, K_i), each of relative standard deviation ``prior_std``, from the accumulated normal
