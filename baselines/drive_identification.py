@@ -119,8 +119,8 @@ class DriveBalanceEstimator:
         self._sent = np.zeros((delays, n))
 
     def start_torque(self, tau: np.ndarray) -> None:
-        """The motor command [N m] sent at this tick, held until the next."""
-        self._sent[1:] = self._sent[:-1]  # numpy copies overlapping slices correctly
+        """The motor command [N m] sent at this tick, held until the next (a later call at the
+        same tick, with a residual added, replaces it)."""
         self._sent[0] = tau
 
     def tick(self, theta_dot: np.ndarray, deflection: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
@@ -138,6 +138,7 @@ class DriveBalanceEstimator:
             if k > self.window - self.blend:
                 acc[3] += mean_v
         acc[4], acc[5] = theta_dot, deflection
+        self._sent[1:] = self._sent[:-1]  # the slot of this tick's command (numpy copies overlapping slices)
         if k < self.window:
             acc[0] = k + 1
             return None

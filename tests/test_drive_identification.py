@@ -95,3 +95,16 @@ def test_drive_options_need_the_identification_and_a_window_that_holds_its_block
         make_controller("elastic-lc", env, identify_drive=True, drive_window=0.04, drive_blend=0.02)
     with pytest.raises(ValueError, match="drive_prior must be > 0"):
         make_controller("elastic-lc", env, identify_drive=True, drive_prior=0.0)
+
+
+def test_under_a_residual_the_balance_takes_the_command_sent_once_per_tick():
+    # mode "torque" adds the residual after the base's act and tells the base what was sent: the
+    # second report of a tick replaces the first (here the same command: a zero residual)
+    env = gym.make("lc_envs/ElasticArmResidual-v0", base="elastic-lc+adaptation", mode="torque",
+                   base_kwargs={"identify_drive": True}, initial_state="random", action_delay=3, **WRONG_DRIVE)
+    env.reset(seed=20001)
+    for _ in range(300):  # 3 s at the agent's 100 Hz
+        env.step(np.zeros(env.action_space.shape, dtype=np.float32))
+    base, plant = env.unwrapped.base, env.unwrapped._plant_env.unwrapped
+    assert base.drive.delay[0] == 3
+    np.testing.assert_allclose(base.K, plant.stiffness, rtol=1e-3)
