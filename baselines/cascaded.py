@@ -40,16 +40,15 @@ import numpy as np
 
 from baselines.derivatives import link_acceleration_and_jerk, taylor_derivatives
 from baselines.gains import CascadedGains, RigidGains
-from baselines.policy import AnalyticController
 from baselines.rigid import RigidLimitCycleController
-from baselines.torque_loop import SpringTorqueLoop
+from baselines.spring_drive import SpringDriveController
 
 __all__ = ["FEEDFORWARD_VARIANTS", "CascadedController"]
 
 FEEDFORWARD_VARIANTS = ("none", "first", "full")
 
 
-class CascadedController(AnalyticController):
+class CascadedController(SpringDriveController):
     """Paper E Sec. V: the rigid limit-cycle design tracked through the springs by a torque loop."""
 
     name = "cascaded"
@@ -61,29 +60,16 @@ class CascadedController(AnalyticController):
         super().__init__(env, gains, **overrides)
         plant = self._described(env)
         g = self.gains
-        self.K = plant.stiffness.copy()
-        self.B = plant.motor_inertia.copy()
         self.rigid = RigidLimitCycleController(
             env, RigidGains(K_H=g.K_H, K_x=g.K_x, D_x=g.D_x, model=g.model, model_mass_scale=g.model_mass_scale))
         # one model for both laws (an adapting controller rescales it in place)
         self.rigid.model, self.rigid.task = self.model, self.task
-        self.loop = SpringTorqueLoop(self.K, self.B, g.K_tau, g.D_tau, self.dt, g.discretization)
+        self._start_drive(plant)
         self._tau_des_ddot_prev = np.full(len(self.K), np.nan)  # no previous tick yet
-        self._identify_drive(self.K, self.B)
-
-    def _drive_torque(self, parts: tuple[np.ndarray, ...], command: np.ndarray) -> np.ndarray:
-        return self.K * (parts[2] - parts[0])
 
     def _model_changed(self) -> None:
         super()._model_changed()
         self.rigid.task = self.task
-
-    def _set_drive(self, motor_inertia: np.ndarray, stiffness: np.ndarray) -> None:
-        if np.array_equal(stiffness, self.K) and np.array_equal(motor_inertia, self.B):
-            return
-        g = self.gains
-        self.K, self.B = stiffness.copy(), motor_inertia.copy()
-        self.loop = SpringTorqueLoop(self.K, self.B, g.K_tau, g.D_tau, self.dt, g.discretization)
 
     def _reset(self, q: np.ndarray, qdot: np.ndarray, theta: np.ndarray, theta_dot: np.ndarray) -> None:
         self._tau_des_ddot_prev = np.full(len(self.K), np.nan)

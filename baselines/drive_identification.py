@@ -155,10 +155,10 @@ class DriveBalanceEstimator:
 
     def _update(self) -> tuple[np.ndarray, np.ndarray]:
         # the fit at each delay, and its residual summed over the joints: the drive's delay is the best
-        residuals = [self._residual(s, self._posterior(s)[0]).sum() for s in range(MAX_DELAY + 1)]
-        s = int(np.argmin(residuals))
+        fits = [self._posterior(s) for s in range(MAX_DELAY + 1)]
+        s = int(np.argmin([self._residual(s, mean).sum() for s, (mean, _) in enumerate(fits)]))
         self.delay[:] = s
-        self.estimate, covariance = self._posterior(s)
+        self.estimate, covariance = fits[s]
         std = np.sqrt(np.einsum("ijj->ij", covariance))
         # a determined estimate replaces what is in use once it differs by more than its own
         # uncertainty allows: every change re-solves the law's set point and loop (a small jump)

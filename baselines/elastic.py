@@ -66,8 +66,7 @@ import numpy as np
 
 from baselines.derivatives import link_acceleration_and_jerk, taylor_derivatives
 from baselines.gains import ElasticGains
-from baselines.policy import AnalyticController
-from baselines.torque_loop import SpringTorqueLoop
+from baselines.spring_drive import SpringDriveController
 from lc_envs.constrained_minimum import ConstrainedMinimizer, ConstrainedMinimumError
 from lc_envs.potentials import ElasticPotential
 from lc_envs.tasks import energy, kinetic_energy
@@ -75,7 +74,7 @@ from lc_envs.tasks import energy, kinetic_energy
 __all__ = ["ElasticLimitCycleController"]
 
 
-class ElasticLimitCycleController(AnalyticController):
+class ElasticLimitCycleController(SpringDriveController):
     """Paper E's dynamic state feedback: virtual motor η, input function τ_d, torque loop."""
 
     name = "elastic-lc"
@@ -88,8 +87,7 @@ class ElasticLimitCycleController(AnalyticController):
         plant = self._described(env)
         g = self.gains
         self.eta_d = plant.eta_d.copy() if g.eta_d is None else g.eta_d.copy()
-        self.K = plant.stiffness.copy()  # the springs and motors of the description
-        self.B = plant.motor_inertia.copy()
+        self._start_drive(plant)  # K, B and the torque loop, the description's
         self.potential = ElasticPotential(self.model, self.K, self.eta_d)
         self.minimizer = ConstrainedMinimizer(self.model, self.task.constraint)
         try:
@@ -98,21 +96,16 @@ class ElasticLimitCycleController(AnalyticController):
             raise ValueError(f"{self.name}: eta_d={self.eta_d.tolist()} rad has no constrained minimum q̄_x(η_d) on the "
                              f"submanifold near q̄ = {self.task.q_bar.tolist()}; choose a set point nearer the "
                              f"environment's η_d = {plant.eta_d.tolist()}") from None
-        self.loop = SpringTorqueLoop(self.K, self.B, g.K_tau, g.D_tau, self.dt, g.discretization)
         # η_d follows the springs unless a set point is given: K(η_d − q*) = g(q*) holds the links
         # at q* with the gravity torque of the description, whatever K is identified
         set_point = g.eta_d is not None or getattr(plant.config, "eta_d", None) is not None
         self._q_star = None if set_point else plant.task.q_bar
         self._held_torque = self.K * (self.eta_d - plant.task.q_bar)
-        self._identify_drive(self.K, self.B)
         self.eta = self.eta_d.copy()
         self.eta_dot = np.zeros(len(self.eta_d))
         self.q_bar = self.q_bar_d.copy()
         self._q_bar_prev = self.q_bar
         self._tau_d_ddot_prev = np.full(len(self.K), np.nan)  # no previous tick yet
-
-    def _drive_torque(self, parts: tuple[np.ndarray, ...], command: np.ndarray) -> np.ndarray:
-        return self.K * (parts[2] - parts[0])
 
     def _save(self) -> tuple:
         # the solver's warm start (its last Jacobian) and the potential's η change with a tick too
@@ -126,16 +119,11 @@ class ElasticLimitCycleController(AnalyticController):
         super()._model_changed()
         self.q_bar_d = self.minimizer.solve(self.potential, self.q_bar_d)
 
-    def _set_drive(self, motor_inertia: np.ndarray, stiffness: np.ndarray) -> None:
-        if np.array_equal(stiffness, self.K) and np.array_equal(motor_inertia, self.B):
-            return
-        g = self.gains
-        self.K, self.B = stiffness.copy(), motor_inertia.copy()
+    def _drive_changed(self) -> None:
         if self._q_star is not None:  # the springs hold the links at q*, as the plant's η_d does
             self.eta_d = self._q_star + self._held_torque / self.K
         eta = self.potential.eta
         self.potential = ElasticPotential(self.model, self.K, self.eta_d)
-        self.loop = SpringTorqueLoop(self.K, self.B, g.K_tau, g.D_tau, self.dt, g.discretization)
         self.q_bar_d = self.minimizer.solve(self.potential, self.q_bar_d)
         self.potential.eta = eta
 
