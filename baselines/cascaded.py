@@ -29,7 +29,8 @@ K_τ = 1e8 the first milliseconds need motor torques of order 1e5 N m.
 Option ``identify_drive`` (beyond the paper): the torque loop, the spring torque it tracks
 and the one the adaptation balances use the K and B the motors' momentum balance determines
 (:mod:`baselines.drive_identification`); the outer loop's potential keeps the description's
-springs (the rigid design's task).
+springs (the rigid design's task). With ``adaptation`` its set point η_d holds the links at q*
+with the estimate's gravity, from each change of the model on (:mod:`baselines.spring_drive`).
 """
 
 from __future__ import annotations
@@ -42,6 +43,9 @@ from baselines.derivatives import link_acceleration_and_jerk, taylor_derivatives
 from baselines.gains import CascadedGains, RigidGains
 from baselines.rigid import RigidLimitCycleController
 from baselines.spring_drive import SpringDriveController
+from lc_envs.constrained_minimum import ConstrainedMinimizer
+from lc_envs.potentials import ElasticPotential
+from lc_envs.tasks import LimitCycleTask
 
 __all__ = ["FEEDFORWARD_VARIANTS", "CascadedController"]
 
@@ -69,6 +73,12 @@ class CascadedController(SpringDriveController):
 
     def _model_changed(self) -> None:
         super()._model_changed()
+        if self._q_star is not None:  # the set point holds the links at q* with the estimate's gravity
+            springs = self._described_task.potential.stiffness
+            potential = ElasticPotential(self.model, springs, self._q_star + self._holding_torque() / springs)
+            constraint = self.task.constraint
+            q_bar = ConstrainedMinimizer(self.model, constraint).solve(potential, self._q_star)  # q*, to rounding
+            self.task = LimitCycleTask(self.model, constraint, potential, q_bar, self.task.schedule)
         self.rigid.task = self.task
 
     def _reset(self, q: np.ndarray, qdot: np.ndarray, theta: np.ndarray, theta_dot: np.ndarray) -> None:

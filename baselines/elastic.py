@@ -54,7 +54,8 @@ momentum balance determines them (:mod:`baselines.drive_identification`); from t
 potential U(η, q), the torque loop, the spring torque K(θ − q) that the adaptation balances
 and η_d use the identified ones. η_d follows K, K(η_d − q*) = K₀(η_d,0 − q*): the springs
 hold the links at q* with the gravity torque the description's set point holds them with
-(unless a set point is given).
+(unless a set point is given). With ``adaptation`` that torque is the estimate's, g_θ̂(q*),
+from each change of the model on (:mod:`baselines.spring_drive`).
 """
 
 from __future__ import annotations
@@ -96,10 +97,9 @@ class ElasticLimitCycleController(SpringDriveController):
             raise ValueError(f"{self.name}: eta_d={self.eta_d.tolist()} rad has no constrained minimum q̄_x(η_d) on the "
                              f"submanifold near q̄ = {self.task.q_bar.tolist()}; choose a set point nearer the "
                              f"environment's η_d = {plant.eta_d.tolist()}") from None
-        # η_d follows the springs unless a set point is given: K(η_d − q*) = g(q*) holds the links
-        # at q* with the gravity torque of the description, whatever K is identified
-        set_point = g.eta_d is not None or getattr(plant.config, "eta_d", None) is not None
-        self._q_star = None if set_point else plant.task.q_bar
+        # η_d follows the springs and the adapted model unless a set point is given: K(η_d − q*) = g(q*)
+        # holds the links at q* with the gravity torque of the description (whatever K is
+        # identified), and of the estimate once the model adapts (baselines.spring_drive)
         self._held_torque = self.K * (self.eta_d - plant.task.q_bar)
         self.eta = self.eta_d.copy()
         self.eta_dot = np.zeros(len(self.eta_d))
@@ -117,7 +117,11 @@ class ElasticLimitCycleController(SpringDriveController):
 
     def _model_changed(self) -> None:
         super()._model_changed()
-        self.q_bar_d = self.minimizer.solve(self.potential, self.q_bar_d)
+        if self._q_star is None:
+            self.q_bar_d = self.minimizer.solve(self.potential, self.q_bar_d)
+        else:  # the set point holds the links at q* with the estimate's gravity
+            self._held_torque = self._holding_torque()
+            self._drive_changed()
 
     def _drive_changed(self) -> None:
         if self._q_star is not None:  # the springs hold the links at q*, as the plant's η_d does

@@ -9,7 +9,7 @@ import pytest
 
 import lc_envs  # noqa: F401
 from baselines import make_controller
-from baselines.adaptation import EnergyBalanceEstimator, physically_consistent
+from baselines.adaptation import SCALE_BOUNDS, EnergyBalanceEstimator, physically_consistent
 from baselines.conditions import get_condition
 from lc_envs.robots import collection_root
 
@@ -265,3 +265,61 @@ def test_the_fit_test_prefers_link_scales_where_a_payload_is_not_needed(monkeypa
     monkeypatch.setattr(EnergyBalanceEstimator, "_offers", _largest_class_only)
     largest = _run("lc_envs/Arm-v0", "friction-lc+adaptation", 20000, 8.0, env_kwargs, model_mass_scale=1.2)
     assert largest[0] > 0.02 * h_d
+
+
+def _set_point(ctrl) -> tuple[np.ndarray, np.ndarray]:
+    """(η_d, the constrained minimum of U(η_d, ·)) an elastic-joint controller regulates about."""
+    if ctrl.name.startswith("elastic-lc"):
+        return ctrl.eta_d, ctrl.q_bar_d
+    return ctrl.task.potential.eta, ctrl.task.q_bar
+
+
+@pytest.mark.parametrize("holds", ["estimate", "description"])
+@pytest.mark.parametrize("controller", ["elastic-lc+adaptation", "cascaded+adaptation"])
+def test_an_adapting_elastic_controllers_set_point_holds_the_links_at_q_star(controller, holds, monkeypatch):
+    """ElasticArm with the first link's centre of mass 5 cm further along it: an adapting
+    elastic-joint controller whose model is the plant's holds the links at q* with that model's
+    gravity, so its set point η_d and the centre of its orbit are the plant's own (to 1e-9).
+    The control, a set point that keeps the description's gravity torque, misses the plant's
+    η_d and centres the orbit off q*, each by more than 1e-3 rad."""
+    from baselines.spring_drive import SpringDriveController
+
+    # (a change of the last link alone changes every joint's gravity torque at q* alike, which
+    # is normal to this planar arm's Z there: the centre would stay at q* either way)
+    env = gym.make("lc_envs/ElasticArm-v0", com_offset=[[0.0, 0.0, 0.05], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    plant = env.unwrapped
+    if holds == "description":
+        described = plant.nominal.dynamics.gravity(plant.task.q_bar)
+        monkeypatch.setattr(SpringDriveController, "_holding_torque", lambda self: described)
+    ctrl = make_controller(controller, env)
+    obs, _ = env.reset(seed=0)
+    ctrl.reset(obs)
+    ctrl._set_link_parameters(_dynamic_parameters(env))
+    eta_d, q_bar = _set_point(ctrl)
+    misses = float(np.abs(eta_d - plant.eta_d).max()), float(np.abs(q_bar - plant.task.q_bar).max())
+    if holds == "estimate":
+        assert max(misses) < 1e-9
+    else:
+        assert min(misses) > 1e-3
+
+
+@pytest.mark.slow
+def test_a_candidate_beyond_the_scale_bounds_gives_way_to_the_prior(monkeypatch):
+    """The elastic Panda with half its last link's mass as a payload, start 20001, 10 s: the link
+    scales' candidate leaves SCALE_BOUNDS (link 6 below × 0.5, link 7 at × 1.9), the prior stands
+    in for it, and the whole class's candidate, the payload in it, brings the energy error of the
+    last second below 0.1 % of H_d and the constraint below 2e-3. The control, the link scales'
+    candidate clipped to the bounds, wins the test of fit from 2.5 s on and leaves the
+    constraint above 5e-3."""
+    if collection_root() is None:
+        pytest.skip("example-robot-data is not installed")
+    env_kwargs = {"robot": "panda", **get_condition("payload-50%").env_kwargs}
+    h_d = gym.make("lc_envs/ElasticJointArm-v0", **env_kwargs).unwrapped.task.schedule(0.0)
+    energy, constraint, ctrl = _run("lc_envs/ElasticJointArm-v0", "elastic-lc+adaptation", 20001, 10.0, env_kwargs)
+    assert ctrl.adaptation.applied[7] > 0.0  # the payload's mass is in the model
+    assert energy < 1e-3 * h_d and constraint < 2e-3
+    nested = EnergyBalanceEstimator._nested
+    monkeypatch.setattr(EnergyBalanceEstimator, "_nested",
+                        lambda self, scales: nested(self, np.clip(scales, *SCALE_BOUNDS)))
+    clipped = _run("lc_envs/ElasticJointArm-v0", "elastic-lc+adaptation", 20001, 10.0, env_kwargs)
+    assert clipped[1] > 5e-3
