@@ -78,30 +78,24 @@ rest the balance says nothing (no motion, no work), and the estimate stays where
 window enters the estimate, each model on offer predicts its work, each with the friction the
 earlier windows give it; the squared errors add up in ``score``. The models are nested: the
 candidate of the whole class, with a payload in it the candidate of link scales alone (the
-same windows, the payload held at zero, its own determined directions; the prior in its
-place while a link scale of it lies beyond SCALE_BOUNDS), and the prior. The
+same windows, the payload held at zero, its own determined directions), and the prior. The
 controller takes the one whose sum is the least (ties to the larger class): a prequential
 comparison, each window predicted by a model fitted without it, so that a class that does
 not explain the measured balance (or an estimate fitted to noise) loses to a smaller one and
 never drives the arm. The nesting matters where a larger class is not needed: under a common
 mass error of the Panda's model (+20 %) the payload's ten parameters take part of the last
 links' error and leave the others at the prior (0.070 J against 0.112 unadapted, start 20000),
-where link scales alone predict the windows 17× better and reach 0.00045 J. Beyond the bounds
-the windows ask for what only the whole class holds, and the nested candidate gives way:
-clipped, it won the test of fit on the elastic Panda under a payload (start 20001, link 6
-at × 0.5 and link 7 at × 1.9 from 2.5 s on) and held the arm at 0.014 J, where the whole
-class's candidate, the payload in it, ends at 3e-4 J. The whole class's own candidate is
-clipped, not dropped: on FrictionArm, without a payload in its class, the tool beyond the hand
-drives the hand's and the forearm's scales to the bounds, and the clipped model is what
-lets the push restart the arm (replacing it with the prior: the push's 0.048 J became 0.16 J).
-It tests the
+where link scales alone predict the windows 17× better and reach 0.00045 J. A candidate
+clipped to the bounds stays on offer: replacing it with the prior helped where the whole
+class held what the windows asked for and hurt where the clipped model served the law
+(measured both ways in docs/designs.md, "The set point and the bounds"). It tests the
 balance, not the control: a model that predicts the energy better can still regulate worse
 where the balance does not see what the law needs (below).
 
 **What the class cannot represent, and what the balance cannot see** (measured in
 docs/designs.md). Link scales hold a uniform mass error, or one per link, exactly; the
 payload holds any rigid change of the last link (ElasticArm's 1.5 kg at the tip: its mass and
-first moment within 0.1 %, the energy error 59× below the unadapted law's), not one of an
+first moment within 0.1 %, the energy error about 12,000× below the unadapted law's), not one of an
 inner link. On FrictionArm the estimate does not find a tool beyond the hand: on the cycle the
 energy is constant and the balance measures little but friction, and the fast threshold lets
 it move the hand's scale instead; there the payload is off by default
@@ -393,7 +387,8 @@ class EnergyBalanceEstimator:
             block = np.ix_(links, links)
             cov = np.linalg.inv(self._prior_precision[block] + weight * self.gram[block])
             est = cov.dot(self._prior_precision[block].dot(prior[links]) + weight * self.moment[links])
-            self.candidate_links = self._nested(self._determined(est[:n], cov[:n, :n], self._unit[:n]))
+            scales = np.clip(self._determined(est[:n], cov[:n, :n], self._unit[:n]), *SCALE_BOUNDS)
+            self.candidate_links = np.concatenate([scales, np.zeros(k - n)])
         else:
             self.candidate_links = self.candidate.copy()
         # the model the controller takes: the one that has predicted the windows best (ties to the
@@ -401,13 +396,6 @@ class EnergyBalanceEstimator:
         # never drives the arm)
         self.applied = self._offers()[int(np.argmin(self.score))].copy()
         return self.link_parameters()
-
-    def _nested(self, scales: np.ndarray) -> np.ndarray:
-        """The link scales' candidate (the payload at zero), or the prior while a scale lies beyond
-        SCALE_BOUNDS: there the windows ask for what only the whole class holds (module docstring)."""
-        if np.all((scales >= SCALE_BOUNDS[0]) & (scales <= SCALE_BOUNDS[1])):
-            return np.concatenate([scales, np.zeros(self.k - self.n)])
-        return self._prior_mean[:self.k].copy()
 
     def _offers(self) -> list[np.ndarray]:
         """The models on offer, in the order of ``score``: the candidate, the link scales'

@@ -9,7 +9,7 @@ import pytest
 
 import lc_envs  # noqa: F401
 from baselines import make_controller
-from baselines.adaptation import SCALE_BOUNDS, EnergyBalanceEstimator, physically_consistent
+from baselines.adaptation import EnergyBalanceEstimator, physically_consistent
 from baselines.conditions import get_condition
 from lc_envs.robots import collection_root
 
@@ -302,24 +302,3 @@ def test_an_adapting_elastic_controllers_set_point_holds_the_links_at_q_star(con
     else:
         assert min(misses) > 1e-3
 
-
-@pytest.mark.slow
-def test_a_candidate_beyond_the_scale_bounds_gives_way_to_the_prior(monkeypatch):
-    """The elastic Panda with half its last link's mass as a payload, start 20001, 10 s: the link
-    scales' candidate leaves SCALE_BOUNDS (link 6 below × 0.5, link 7 at × 1.9), the prior stands
-    in for it, and the whole class's candidate, the payload in it, brings the energy error of the
-    last second below 0.1 % of H_d and the constraint below 2e-3. The control, the link scales'
-    candidate clipped to the bounds, wins the test of fit from 2.5 s on and leaves the
-    constraint above 5e-3."""
-    if collection_root() is None:
-        pytest.skip("example-robot-data is not installed")
-    env_kwargs = {"robot": "panda", **get_condition("payload-50%").env_kwargs}
-    h_d = gym.make("lc_envs/ElasticJointArm-v0", **env_kwargs).unwrapped.task.schedule(0.0)
-    energy, constraint, ctrl = _run("lc_envs/ElasticJointArm-v0", "elastic-lc+adaptation", 20001, 10.0, env_kwargs)
-    assert ctrl.adaptation.applied[7] > 0.0  # the payload's mass is in the model
-    assert energy < 1e-3 * h_d and constraint < 2e-3
-    nested = EnergyBalanceEstimator._nested
-    monkeypatch.setattr(EnergyBalanceEstimator, "_nested",
-                        lambda self, scales: nested(self, np.clip(scales, *SCALE_BOUNDS)))
-    clipped = _run("lc_envs/ElasticJointArm-v0", "elastic-lc+adaptation", 20001, 10.0, env_kwargs)
-    assert clipped[1] > 5e-3
