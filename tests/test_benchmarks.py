@@ -12,7 +12,9 @@ BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
 
 
 @pytest.mark.parametrize(("script", "args", "ratio"), [("bench_step.py", ["--seconds", "0.05"], "/ raw"),
-                                                       ("bench_controllers.py", ["--steps", "200"], "closed loop / raw")])
+                                                       ("bench_controllers.py", ["--steps", "200"], "closed loop / raw"),
+                                                       ("bench_vector.py", ["--ticks", "40", "--sizes", "1", "2"],
+                                                        "closed loop per arm / raw")])
 def test_benchmark_runs(script, args, ratio):
     done = subprocess.run([sys.executable, str(BENCHMARKS / script), *args], capture_output=True, text=True,
                           timeout=600)
