@@ -12,7 +12,8 @@ under a payload the description's η_d holds them elsewhere, and the regulated o
 centred at q̄_x(η_d) ≠ q*. Measured on the elastic Panda with half the last link's mass as a
 payload: with the description's η_d the estimated model is within 2 % of the plant's last
 link, yet the arm's centre sits 0.007 rad off q* and the plant's energy swings by ±0.16 J
-along the orbit (0.11 J RMS), with the estimate's η_d 6e-5 J (docs/designs.md)."""
+along the orbit (0.11 J RMS); with the estimate's η_d the energy error is 1.4e-4 to 7.7e-4 J
+on four of five starts (docs/designs.md)."""
 
 from __future__ import annotations
 
