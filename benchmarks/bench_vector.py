@@ -10,9 +10,12 @@ Today's way to run N arms: ``gym.make_vec(id, num_envs=N, vectorization_mode="sy
 after the other, :meth:`baselines.policy.AnalyticController.predict`). Per plant and N:
 
 - the raw physics of a control tick for one arm (``mujoco.mj_step`` × frame_skip on a copy
-  of the first environment's data), measured in blocks that alternate with the others;
+  of the first environment's data);
 - ``env.step`` of the vector environment with zero torques, per arm;
-- the closed loop, the plant's analytic controller (``predict``) and the vector step, per arm;
+- the closed loop, the base controller of the plant's residual environment (``predict``) and
+  the vector step, per arm;
+
+measured in blocks that take turns (``bench_step.per_call``);
 
 and for each residual environment the agent steps per second of all N together with the
 zero residual (each agent step runs its base controller for 10 control ticks), and their
@@ -24,21 +27,19 @@ does not fall with N.
 from __future__ import annotations
 
 import argparse
-import time
 
 import gymnasium as gym
 import mujoco
 import numpy as np
+from bench_step import per_call
 
 import lc_envs  # noqa: F401  (registers the ids)
 from baselines import make_controller
 from lc_envs import PLANT_IDS
-from lc_envs.registration import PLANTS, plant_id
+from lc_envs.registration import PLANTS
 
+#: timed blocks of each measurement (per_call's minimum)
 BLOCKS = 5
-#: the controller timed in closed loop on each plant
-CLOSED_LOOP = {"lc_envs/ElasticArm-v0": "elastic-lc", "lc_envs/FrictionArm-v0": "friction-lc"}
-RESIDUAL_IDS = ("lc_envs/ElasticArmResidual-v0", "lc_envs/FrictionArmResidual-v0")
 
 
 def _vector(env_id: str, n: int) -> gym.vector.VectorEnv:
@@ -47,38 +48,29 @@ def _vector(env_id: str, n: int) -> gym.vector.VectorEnv:
     return gym.make_vec(env_id, num_envs=n, vectorization_mode="sync")
 
 
-def bench_plant(env_id: str, n: int, ticks: int) -> tuple[float, float, float]:
-    """(µs of the raw physics per arm, of the vector step per arm, of the closed loop per arm)
-    per control tick, measured in alternating blocks."""
-    envs = _vector(env_id, n)
+def bench_plant(env_id: str, controller: str, n: int, ticks: int) -> dict[str, float]:
+    """µs per arm and control tick of the raw physics, the vector step and the closed loop,
+    measured in alternating blocks (:func:`bench_step.per_call`)."""
+    idle, envs = _vector(env_id, n), _vector(env_id, n)  # zero torques on one, the controller on the other
+    idle.reset(seed=0)
     obs, _ = envs.reset(seed=0)
     first = envs.envs[0].unwrapped
-    ctrl = make_controller(CLOSED_LOOP[env_id], envs.envs[0])
-    starts = np.ones(n, dtype=bool)
-    ctrl.predict(obs, episode_start=starts)
-    zero = np.zeros(envs.action_space.shape)
+    ctrl = make_controller(controller, envs.envs[0])
+    ctrl.predict(obs, episode_start=np.ones(n, dtype=bool))
+    zero = np.zeros(idle.action_space.shape)
     raw_data = mujoco.MjData(first.model)
     raw_data.qpos[:] = first.data.qpos
-    block = max(2, ticks // (BLOCKS * n))
-    raw, step, loop = [], [], []
-    for _ in range(BLOCKS):
-        start = time.perf_counter()
-        for _ in range(block * n):
-            mujoco.mj_step(first.model, raw_data, nstep=first.frame_skip)
-        raw.append((time.perf_counter() - start) / (block * n))
-        start = time.perf_counter()
-        for _ in range(block):
-            envs.step(zero)
-        step.append((time.perf_counter() - start) / (block * n))
-        obs, _ = envs.reset(seed=1)
-        ctrl.predict(obs, episode_start=starts)
-        start = time.perf_counter()
-        for _ in range(block):
-            actions, _ = ctrl.predict(obs)
-            obs, *_ = envs.step(actions)
-        loop.append((time.perf_counter() - start) / (block * n))
+    state = [obs]
+
+    def closed_loop() -> None:
+        actions, _ = ctrl.predict(state[0])
+        state[0] = envs.step(actions)[0]
+
+    out = per_call({"raw": lambda: mujoco.mj_step(first.model, raw_data, nstep=first.frame_skip * n),
+                    "step": lambda: idle.step(zero), "loop": closed_loop}, 0.0, max(2, ticks // (BLOCKS * n)))
+    idle.close()
     envs.close()
-    return tuple(1e6 * float(np.median(x)) for x in (raw, step, loop))
+    return {name: us / n for name, us in out.items()}
 
 
 def bench_residual(env_id: str, n: int, ticks: int) -> float:
@@ -86,15 +78,9 @@ def bench_residual(env_id: str, n: int, ticks: int) -> float:
     envs = _vector(env_id, n)
     envs.reset(seed=0)
     zero = np.zeros(envs.action_space.shape)
-    steps = max(2, ticks // (10 * n))
-    rates = []
-    for _ in range(BLOCKS):
-        start = time.perf_counter()
-        for _ in range(steps):
-            envs.step(zero)
-        rates.append(steps * n / (time.perf_counter() - start))
+    us = per_call({"step": lambda: envs.step(zero)}, 0.0, max(2, ticks // (10 * BLOCKS * n)))["step"]
     envs.close()
-    return float(np.median(rates))
+    return n / (1e-6 * us)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -104,22 +90,23 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     if min(args.sizes) < 1 or args.ticks < 1:
         parser.error("--sizes and --ticks must be positive integers")
+    plants = [PLANTS[env_id] for env_id in PLANT_IDS]
     print("| env | controller | N | raw physics per arm [µs] | env.step per arm / raw | closed loop per arm / raw |")
     print("|---|---|---|---|---|---|")
-    for env_id in PLANT_IDS:
+    for plant in plants:  # the residual environments' base: each plant's own analytic controller
         for n in args.sizes:
-            raw, step, loop = bench_plant(env_id, n, args.ticks)
-            print(f"| {env_id} | {CLOSED_LOOP[env_id]} | {n} | {raw:.1f} | {step / raw:.2f} | {loop / raw:.2f} |")
+            r = bench_plant(plant.id, plant.residual_base, n, args.ticks)
+            print(f"| {plant.id} | {plant.residual_base} | {n} | {r['raw']:.1f} | {r['step'] / r['raw']:.2f} | "
+                  f"{r['loop'] / r['raw']:.2f} |")
     print()
     print(f"| residual env | base | N | agent steps/s | / N = {args.sizes[0]} |")
     print("|---|---|---|---|---|")
-    for env_id in RESIDUAL_IDS:
-        base = PLANTS[plant_id(env_id)].residual_base
+    for plant in plants:
         first = None
         for n in args.sizes:
-            rate = bench_residual(env_id, n, args.ticks)
+            rate = bench_residual(plant.residual_id, n, args.ticks)
             first = first or rate
-            print(f"| {env_id} | {base} | {n} | {rate:.0f} | {rate / first:.2f} |")
+            print(f"| {plant.residual_id} | {plant.residual_base} | {n} | {rate:.0f} | {rate / first:.2f} |")
 
 
 if __name__ == "__main__":
