@@ -72,13 +72,14 @@ class CascadedController(SpringDriveController):
         self._tau_des_ddot_prev = np.full(len(self.K), np.nan)  # no previous tick yet
 
     def _model_changed(self) -> None:
-        super()._model_changed()
-        if self._q_star is not None:  # the set point holds the links at q* with the estimate's gravity
-            springs = self._described_task.potential.stiffness
+        if self._q_star is None:  # a given set point: the description's task seen through the model
+            super()._model_changed()
+        else:  # the set point holds the links at q* with the estimate's gravity
+            described = self._described_task
+            springs = described.potential.stiffness
             potential = ElasticPotential(self.model, springs, self._q_star + self._holding_torque() / springs)
-            constraint = self.task.constraint
-            q_bar = ConstrainedMinimizer(self.model, constraint).solve(potential, self._q_star)  # q*, to rounding
-            self.task = LimitCycleTask(self.model, constraint, potential, q_bar, self.task.schedule)
+            q_bar = ConstrainedMinimizer(self.model, described.constraint).solve(potential, self._q_star)  # q*, to rounding
+            self.task = LimitCycleTask(self.model, described.constraint, potential, q_bar, described.schedule)
         self.rigid.task = self.task
 
     def _reset(self, q: np.ndarray, qdot: np.ndarray, theta: np.ndarray, theta_dot: np.ndarray) -> None:
