@@ -26,11 +26,15 @@ K_τ = 1e8 the first milliseconds need motor torques of order 1e5 N m.
 
 τ̇_des and τ̈_des come from the model along the Taylor curve (:mod:`baselines.derivatives`).
 
-Option ``identify_drive`` (beyond the paper): the torque loop, the spring torque it tracks
-and the one the adaptation balances use the K and B the motors' momentum balance determines
-(:mod:`baselines.drive_identification`); the outer loop's potential keeps the description's
-springs (the rigid design's task). With ``adaptation`` its set point η_d holds the links at q*
-with the estimate's gravity, from each change of the model on (:mod:`baselines.spring_drive`).
+Option ``identify_drive`` (beyond the paper; on by default with ``adaptation``): the torque
+loop, the spring torque it tracks, the one the adaptation balances and the outer loop's
+potential U(η_d, q) use the K and B the motors' momentum balance determines
+(:mod:`baselines.drive_identification`). η_d follows K, K(η_d − q*) = the gravity torque the
+description's set point holds the links at q* with, as in ``elastic-lc``. With the description's
+springs in U the rigid design regulates an energy whose spring term is not the plant's: under
+springs 10 % softer the identified drive then left 0.069 J (docs/designs.md). With
+``adaptation`` the set point holds the links at q* with the estimate's gravity, from each change
+of the model on (:mod:`baselines.spring_drive`).
 """
 
 from __future__ import annotations
@@ -69,17 +73,30 @@ class CascadedController(SpringDriveController):
         # one model for both laws (an adapting controller rescales it in place)
         self.rigid.model, self.rigid.task = self.model, self.task
         self._start_drive(plant)
+        #: the gravity torque K(η_d − q*) the springs hold the links at q* with: the description's,
+        #: and the estimate's from the first change of the model on (None: a given set point)
+        self._held_torque = None if self._q_star is None else self.K * (plant.eta_d - self._q_star)
         self._tau_des_ddot_prev = np.full(len(self.K), np.nan)  # no previous tick yet
 
     def _model_changed(self) -> None:
-        if self._q_star is None:  # a given set point: the description's task seen through the model
-            super()._model_changed()
-        else:  # the set point holds the links at q* with the estimate's gravity
-            described = self._described_task
-            springs = described.potential.stiffness
-            potential = ElasticPotential(self.model, springs, self._q_star + self._holding_torque() / springs)
-            q_bar = ConstrainedMinimizer(self.model, described.constraint).solve(potential, self._q_star)  # q*, to rounding
-            self.task = LimitCycleTask(self.model, described.constraint, potential, q_bar, described.schedule)
+        if self._q_star is not None:  # the set point holds the links at q* with the estimate's gravity
+            self._held_torque = self._holding_torque()
+        self._build_task()
+
+    def _drive_changed(self) -> None:
+        self._build_task()
+
+    def _build_task(self) -> None:
+        """The outer loop's task on the controller's model and springs K: U(η_d, q) at the given
+        set point, or at η_d = q* + K⁻¹ (the held gravity torque), which holds the links at q*."""
+        described = self._described_task
+        if self._q_star is None:
+            eta_d, start = described.potential.eta, described.q_bar
+        else:
+            eta_d, start = self._q_star + self._held_torque / self.K, self._q_star
+        potential = ElasticPotential(self.model, self.K, eta_d)
+        q_bar = ConstrainedMinimizer(self.model, described.constraint).solve(potential, start)  # q*, to rounding
+        self.task = LimitCycleTask(self.model, described.constraint, potential, q_bar, described.schedule)
         self.rigid.task = self.task
 
     def _reset(self, q: np.ndarray, qdot: np.ndarray, theta: np.ndarray, theta_dot: np.ndarray) -> None:

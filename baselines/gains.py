@@ -84,12 +84,16 @@ class _Choice:
 
 @dataclass(frozen=True)
 class _Flag:
-    def check(self, value: Any, name: str) -> bool:
+    optional: bool = False
+
+    def check(self, value: Any, name: str) -> bool | None:
+        if value is None and self.optional:
+            return None
         if not isinstance(value, (bool, np.bool_)):
-            raise ValueError(f"{name} must be true or false, got {value!r}")
+            raise ValueError(f"{name} must be true or false{' (or None)' if self.optional else ''}, got {value!r}")
         return bool(value)
 
-    def shape(self, value: bool, dims: dict[str, int], name: str) -> bool:
+    def shape(self, value: bool | None, dims: dict[str, int], name: str) -> bool | None:
         return value
 
 
@@ -121,8 +125,9 @@ def choice(*choices: str, default: str, doc: str = ""):
     return _gain(_Choice(choices), default, "", doc)
 
 
-def flag(default: bool = False, doc: str = ""):
-    return _gain(_Flag(), default, "", doc)
+def flag(default: bool | None = False, doc: str = ""):
+    """True or false; a default of None (resolved by the controller) makes None a value too."""
+    return _gain(_Flag(optional=default is None), default, "", doc)
 
 
 # --- the base class -------------------------------------------------------------------------
@@ -248,7 +253,8 @@ class DriveGains(Gains):
     (:mod:`baselines.drive_identification`): K and B from the motors' momentum balance.
 
     Attributes:
-        identify_drive: identify the springs' K and the motors' B online.
+        identify_drive: identify the springs' K and the motors' B online (None: with the
+            model adaptation, :attr:`drive_identified`).
         drive_window: length of one window of the momentum balance [s].
         drive_blend: length of its rising and falling blocks [s].
         drive_prior: prior standard deviation of K and B, relative to the description's.
@@ -256,13 +262,23 @@ class DriveGains(Gains):
         drive_threshold: posterior relative standard deviation below which an estimate is used.
     """
 
-    identify_drive: bool = flag(False, doc="identify K and B from the motors' momentum balance")
+    identify_drive: bool | None = flag(None, doc="identify K and B from the motors' momentum balance "
+                                                 "(None: with the model adaptation)")
     drive_window: float = scalar(0.1, unit="s", strict=True, doc="length of a window of the momentum balance")
     drive_blend: float = scalar(0.02, unit="s", strict=True, doc="rising and falling block of a window")
     drive_prior: float = scalar(0.3, strict=True, doc="prior relative standard deviation of K and B")
     drive_noise: float = scalar(1e-6, unit="N m s", strict=True, doc="floor of a window's balance noise")
     drive_threshold: float = scalar(0.002, strict=True,
                                     doc="posterior relative std below which an estimate of K or B is used")
+
+    @property
+    def drive_identified(self) -> bool:
+        """Whether K and B are identified: ``identify_drive``, or by default with the model
+        adaptation. The link-side balance measures the links in units of the spring stiffness
+        (φ/K) and does not see B, so an adaptation of the links alone reads softer springs as
+        heavier links and regulates an energy that is the plant's × K_true/K_model; the motors'
+        balance measures K and B (docs/designs.md: never worse than the links alone)."""
+        return self.adaptation if self.identify_drive is None else self.identify_drive
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)

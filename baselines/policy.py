@@ -117,7 +117,7 @@ class AnalyticController(ABC):
             raise ValueError(f"{self.name}: {', '.join(given)} set(s) the model adaptation, which is off: use the design "
                              f"'{self.name}+adaptation' (or adaptation=True)")
         given = [k for k in overrides if k.startswith("drive_")]
-        if given and not getattr(self.gains, "identify_drive", False):
+        if given and not getattr(self.gains, "drive_identified", False):
             raise ValueError(f"{self.name}: {', '.join(given)} set(s) the drive identification, which is off: "
                              "pass identify_drive=True")
         self._given = frozenset(overrides)
@@ -250,9 +250,10 @@ class AnalyticController(ABC):
         self._model_changed()
 
     def _identify_drive(self, stiffness: np.ndarray, motor_inertia: np.ndarray) -> None:
-        """Start the drive's identification (``identify_drive``) from the description's K and B."""
+        """Start the drive's identification (``identify_drive``, by default with the adaptation)
+        from the description's K and B."""
         g = self.gains
-        if not g.identify_drive:
+        if not g.drive_identified:
             return
         blend, window = (self._even_ticks(name, name in self._given) for name in ("drive_blend", "drive_window"))
         if window <= 2 * blend:

@@ -98,12 +98,12 @@ def main(argv: list[str] | None = None) -> None:
     else:
         rows = [(env_id, n + suffix, {}, {}, env_id)
                 for env_id in PLANT_IDS for n in controller_names(env_id) for suffix in ("", ADAPTATION_SUFFIX)]
-        # the elastic drive's identification on top of the adaptation (design elastic-lc+adaptation+drive)
-        rows += [(env_id, n + ADAPTATION_SUFFIX, {"identify_drive": True}, {}, env_id)
+        # the elastic controllers' adaptation without the drive's identification (its default with it)
+        rows += [(env_id, n + ADAPTATION_SUFFIX, {"identify_drive": False}, {}, env_id)
                  for env_id in PLANT_IDS for n in controller_names(env_id) if n in ("elastic-lc", "cascaded")]
     for env_id, name, options, kwargs, label in rows:
         raw, act, step = bench(env_id, name, args.steps, options, **kwargs)
-        name += "+drive" if options else ""
+        name += " (links only)" if options else ""
         print(f"| {label} | {name} | {raw:.1f} | {step:.1f} | {act:.1f} | {act + step:.1f} | "
               f"{step / raw:.2f} | {act / raw:.2f} | {(act + step) / raw:.2f} |")
 

@@ -10,9 +10,10 @@ how each was trained; the command ``python benchmarks/train_designs.py`` retrain
 from their seeds). Every design sees only what a robot's controller measures (the observation
 contract of :mod:`baselines.residual`); docs/designs.md has the evidence for the forms below.
 
-- elastic-lc+adaptation+drive (both elastic arms): the adapting elastic-lc with its springs'
-  K and motors' B identified from the motors' momentum balance (:mod:`baselines.drive_identification`),
-  the errors the link-side energy balance cannot see.
+- elastic-lc+adaptation, cascaded-full+adaptation (the elastic arms): the links' parameters
+  from the link-side energy balance, and with them (``identify_drive``, on by default with the
+  adaptation) the springs' K and the motors' B from the motors' momentum balance
+  (:mod:`baselines.drive_identification`), the errors the link-side balance cannot see.
 - ElasticArm: no residual is shipped. elastic-lc+adaptation leaves errors at the level of the
   exact model; a residual torque on its desired link torque (:data:`ELASTIC_RESIDUAL_TRIED`,
   trained as the others) was worse than that at every periodic evaluation (docs/designs.md).
@@ -128,14 +129,12 @@ ANALYTIC_DESIGNS: dict[str, tuple[tuple[str, str, dict[str, Any]], ...]] = {
     ELASTIC_ARM: (("elastic-lc", "elastic-lc", {}), ("cascaded-none", "cascaded", {"feedforward": "none"}),
                   ("cascaded-full", "cascaded", {"feedforward": "full"}),
                   ("elastic-lc+adaptation", "elastic-lc+adaptation", {}),
-                  ("elastic-lc+adaptation+drive", "elastic-lc+adaptation", {"identify_drive": True}),
                   ("cascaded-full+adaptation", "cascaded+adaptation", {"feedforward": "full"})),
     FRICTION_ARM: (("friction-lc", "friction-lc", {}), ("rigid-lc", "rigid-lc", {}),
                    ("friction-lc+adaptation", "friction-lc+adaptation", {})),
     ARM: (("friction-lc", "friction-lc", {}), ("friction-lc+adaptation", "friction-lc+adaptation", {})),
     ELASTIC_JOINT_ARM: (("elastic-lc", "elastic-lc", {}), ("cascaded-none", "cascaded", {"feedforward": "none"}),
-                        ("elastic-lc+adaptation", "elastic-lc+adaptation", {}),
-                        ("elastic-lc+adaptation+drive", "elastic-lc+adaptation", {"identify_drive": True})),
+                        ("elastic-lc+adaptation", "elastic-lc+adaptation", {})),
 }
 #: per arm, the learned designs: (design, shipped policy)
 LEARNED_DESIGNS: dict[str, tuple[tuple[str, str], ...]] = {

@@ -87,6 +87,15 @@ def test_the_identification_restarts_with_each_episode_and_restores_its_state():
     np.testing.assert_allclose(ctrl.act(obs), u_next, rtol=1e-9)
 
 
+@pytest.mark.parametrize("controller", ["elastic-lc", "cascaded"])
+def test_the_adaptation_identifies_the_drive_unless_told_not_to(controller):
+    env = gym.make("lc_envs/ElasticArm-v0")
+    assert make_controller(controller + "+adaptation", env).drive is not None
+    assert make_controller(controller + "+adaptation", env, identify_drive=False).drive is None
+    assert make_controller(controller, env).drive is None
+    assert make_controller(controller, env, identify_drive=True).drive is not None
+
+
 def test_drive_options_need_the_identification_and_a_window_that_holds_its_blocks():
     env = gym.make("lc_envs/ElasticArm-v0")
     with pytest.raises(ValueError, match="drive_window set.*identify_drive=True"):

@@ -83,7 +83,7 @@ def test_residual_observations_and_actions_ignore_the_plants_task_info(rid, mode
 @pytest.mark.parametrize(("env_id", "controller", "options"), [
     ("lc_envs/FrictionArm-v0", "friction-lc+adaptation", {}), ("lc_envs/FrictionArm-v0", "rigid-lc+adaptation", {}),
     ("lc_envs/ElasticArm-v0", "elastic-lc+adaptation", {}), ("lc_envs/ElasticArm-v0", "cascaded+adaptation", {}),
-    ("lc_envs/ElasticArm-v0", "elastic-lc+adaptation", {"identify_drive": True})])
+    ("lc_envs/ElasticArm-v0", "elastic-lc+adaptation", {"identify_drive": False})])
 def test_adapting_controllers_act_from_the_measured_state_alone(env_id, controller, options):
     """An adapting controller's commands depend on the observation and its own state only: the
     same observations give the same commands whatever the plant's info holds (the controller
