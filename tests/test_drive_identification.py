@@ -39,6 +39,13 @@ def test_the_momentum_balance_finds_the_plants_springs_and_motors(controller):
     np.testing.assert_allclose(ctrl.K, plant.stiffness, rtol=1e-3)
     np.testing.assert_allclose(ctrl.B, plant.motor_inertia, rtol=1e-3)
     assert np.abs(plant.stiffness / plant.nominal.stiffness - 1.0).min() >= 0.05  # the check is not vacuous
+    # the regulated potential U(η_d, q) has the identified springs, and η_d holds the links at q*
+    # with the description's gravity torque through them
+    potential, eta_d = ((ctrl.potential, ctrl.eta_d) if controller == "elastic-lc"  # its potential's η is the motor's
+                        else (ctrl.task.potential, ctrl.task.potential.eta))
+    np.testing.assert_array_equal(potential.stiffness, ctrl.K)
+    described, q_star = plant.nominal, plant.task.q_bar
+    np.testing.assert_allclose(ctrl.K * (eta_d - q_star), described.stiffness * (described.eta_d - q_star), rtol=1e-12)
 
 
 def test_behind_a_delay_the_balance_finds_the_delay_too_and_without_it_does_not(monkeypatch):
