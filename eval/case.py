@@ -38,6 +38,8 @@ class Case:
             of designs; recorded in every episode.
         condition: the imperfection condition (:mod:`baselines.conditions`) it runs under;
             recorded in every episode.
+        floquet: whether the Floquet phase of a scenario that has one estimates this case's
+            return map (its episodes carry the reason where not).
     """
 
     name: str
@@ -52,6 +54,7 @@ class Case:
     grid_value: tuple[float, float] | None = None
     design: str | None = None
     condition: str | None = None
+    floquet: bool = True
 
     @property
     def label(self) -> str:

@@ -324,6 +324,9 @@ def run_cases(cases: Sequence[Case], seeds: Sequence[int], out_dir: Path, option
     todo = [(c, s) for c in cases for s in seeds if (c.name, s) not in done]
     floquet = {r["case"]: {k: r["metrics"].get(k) for k in FLOQUET_KEYS} for r in existing}
     todo_cases = [by_name[name] for name in dict.fromkeys(c.name for c, _ in todo)]
+    for c in cases:
+        if not c.floquet:
+            floquet[c.name] = _no_rate("the scenario estimates no return map for this case")
     needs_floquet = [c for c in todo_cases if c.name not in floquet] if options.floquet else []
     save_dir = str(out_dir / "trajectories") if options.save_trajectories else None
 

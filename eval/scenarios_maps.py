@@ -146,25 +146,29 @@ def _designs(name: str, env_id: str, robot: str | None = None, floquet: bool = T
     plant = {} if robot is None else {"robot": robot}
     cases = []
     for condition in conditions_for(env_id):
+        # the return maps on the nominal plant only: under every condition they would double
+        # designs-elastic's time (about 25 s a case, 78 cases), and the comparison is the errors
+        nominal = condition.name == "nominal"
         for design, controller, options in ANALYTIC_DESIGNS[env_id]:
             cases.append(Case(f"{design}@{condition.name}", env_id, controller,
                               {**_DESIGN_ENV, **plant, **condition.env_kwargs}, {**options, **condition.controller_kwargs},
-                              group=design, design=design, condition=condition.name))
+                              group=design, design=design, condition=condition.name, floquet=nominal))
         for design, rule, rid, kwargs in RULE_DESIGNS[env_id]:
             cases.append(Case(f"{design}@{condition.name}", rid, rule, condition.residual_env_kwargs({**kwargs, **plant}),
-                              group=design, design=design, condition=condition.name))
+                              group=design, design=design, condition=condition.name, floquet=nominal))
         for design, policy in LEARNED_DESIGNS[env_id]:
             spec = POLICIES[policy]
             cases.append(Case(f"{design}@{condition.name}", spec.env_id, f"{spec.algo}+{spec.base}",
                               condition.residual_env_kwargs(spec.env_kwargs), policy_dir=str(POLICY_DIR / policy),
-                              group=design, design=design, condition=condition.name))
+                              group=design, design=design, condition=condition.name, floquet=nominal))
     arm = env_id.split("/")[1].split("-")[0] + ("" if robot is None else f" ({robot})")
     conditions = ", ".join(c.name for c in conditions_for(env_id))
     designs = ", ".join([d for d, *_ in ANALYTIC_DESIGNS[env_id]] + [d for d, *_ in RULE_DESIGNS[env_id]]
                         + [d for d, _ in LEARNED_DESIGNS[env_id]])
     return Scenario(name=name, description=(
         f"The designs compared on {arm}: {designs}, under {conditions}; 5 seeded random starts never used in "
-        f"training, 10 s; the learned designs are the shipped eval/policies/ (benchmarks/train_designs.py)"),
+        f"training, 10 s; the learned designs are the shipped eval/policies/ (benchmarks/train_designs.py)"
+        + ("; Floquet multipliers on the nominal plant" if floquet else "")),
         cases=tuple(cases), episodes=5, first_seed=DESIGN_FIRST_SEED, floquet=floquet)
 
 

@@ -222,3 +222,24 @@ def test_a_controller_without_a_constrained_minimum_ends_the_episode_as_diverged
     assert traj.steps == 49 and traj.truncation_reason.startswith("diverged: controller failed at t=0.0490 s")
     metrics = episode_metrics(traj)
     assert metrics["diverged"] and metrics["energy_rmse"] is None
+
+
+def test_a_case_without_floquet_skips_the_phase_and_says_why(tmp_path, monkeypatch):
+    import eval.runner as runner
+
+    estimated = []
+
+    def fake_floquet(case, seed):
+        estimated.append(case.name)
+        return {"floquet_max": 0.5, "floquet_check": {"passed": True}, "contraction_rate": 0.5,
+                "contraction_check": {"passed": True}}
+
+    monkeypatch.setattr(runner, "case_floquet", fake_floquet)
+    cases = (Case("with", F, "friction-lc", {"episode_seconds": 0.2}),
+             Case("without", F, "friction-lc", {"episode_seconds": 0.2}, floquet=False))
+    run_cases(cases, [0], tmp_path, RunOptions(backend="serial", show_progress=False))
+    records = {r["case"]: r["metrics"] for r in read_episodes(tmp_path / "episodes.jsonl")}
+    assert estimated == ["with"]
+    assert records["with"]["floquet_max"] == 0.5
+    assert records["without"]["floquet_max"] is None and records["without"]["contraction_rate"] is None
+    assert "no return map for this case" in records["without"]["floquet_check"]["reason"]
