@@ -36,9 +36,10 @@ KEEP = {"config.json": "config.json", "best_model.zip": "model.zip", "best_vecno
 
 
 def _command(spec: PolicySpec, out: Path, hyperparams: Path) -> list[str]:
+    condition = [] if spec.condition is None else ["--condition", spec.condition]
     return [sys.executable, "-m", "train.cli", "--env", spec.env_id, "--algo", spec.algo,
             "--timesteps", str(spec.timesteps), "--seed", str(spec.seed), "--out", str(out),
-            "--env-kwargs", json.dumps(spec.env_kwargs), "--hyperparams", str(hyperparams), "--quiet"]
+            "--env-kwargs", json.dumps(spec.env_kwargs), "--hyperparams", str(hyperparams), "--quiet", *condition]
 
 
 def _finish(name: str, run: Path, out: Path, seconds: float) -> None:

@@ -14,9 +14,15 @@ contract of :mod:`baselines.residual`); docs/designs.md has the evidence for the
   from the link-side energy balance, and with them (``identify_drive``, on by default with the
   adaptation) the springs' K and the motors' B from the motors' momentum balance
   (:mod:`baselines.drive_identification`), the errors the link-side balance cannot see.
-- ElasticArm: no residual is shipped. elastic-lc+adaptation leaves errors at the level of the
-  exact model; a residual torque on its desired link torque (:data:`ELASTIC_RESIDUAL_TRIED`,
-  trained as the others) was worse than that at every periodic evaluation (docs/designs.md).
+- elastic-lc + residual, mode ``link_target`` (seeds 0–2): trained on the plant of
+  ``payload-1.5kg+delay+noise``, where the adaptation cannot resolve the payload's lever from a
+  noisy balance behind the delay and makes things worse on some starts. A link torque of up
+  to ±12 N m (the payload's gravity torque reaches 11 N m over the motion) and a shift of the
+  energy target. A residual on the adapting base under the model-side errors
+  (:data:`ELASTIC_RESIDUAL_TRIED`) was worse than the base at every periodic evaluation: there
+  the adaptation leaves errors at the level of the exact model (docs/designs.md).
+- friction-lc+adaptation + residual, mode ``push_target``, payload (seeds 0–2): trained on the
+  plant of ``payload-0.5kg``, where the adaptation's bounded candidate stalls the arm.
 - friction-lc+adaptation + residual, mode ``push``: the base corrects its own model; what no
   model correction can do is restart an arm that friction has stopped below H_d (its
   pumping torque is ∝ v, and at rest the energy balance says nothing). The residual's force
@@ -32,8 +38,10 @@ contract of :mod:`baselines.residual`); docs/designs.md has the evidence for the
   beyond σ logarithmic, so that the random start's transient does not swamp the reward of
   the last millijoules; rigid-lc's residual quadratic.
 - training: domain randomization over the base's model masses (uniform, a little wider than
-  the conditions evaluated), seeded random starts, 10 s episodes, the agent at 100 Hz; the
-  shipped model is the best periodic evaluation (seeds 10000+, never those of the scenarios).
+  the conditions evaluated), or one plant-side condition's plant (:attr:`PolicySpec.condition`:
+  the policy of one robot as it is, with its tool), seeded random starts, 10 s episodes, the
+  agent at 100 Hz; the shipped model is the best periodic evaluation (seeds 10000+, never
+  those of the scenarios), on the plant it is trained on.
 """
 
 from __future__ import annotations
@@ -46,7 +54,7 @@ from lc_envs.plants import ARM, ELASTIC_ARM, ELASTIC_JOINT_ARM, FRICTION_ARM
 from lc_envs.registration import residual_id
 
 __all__ = ["ANALYTIC_DESIGNS", "ELASTIC_RESIDUAL_TRIED", "LEARNED_DESIGNS", "POLICIES", "POLICY_DIR", "RULE_DESIGNS",
-           "PolicySpec"]
+           "SEEDS", "PolicySpec"]
 
 #: the shipped policies (package data: there in a source checkout and in an installed wheel alike)
 POLICY_DIR = Path(__file__).resolve().parent / "policies"
@@ -55,15 +63,20 @@ POLICY_DIR = Path(__file__).resolve().parent / "policies"
 @dataclass(frozen=True)
 class PolicySpec:
     """How a shipped policy is trained: ``lc-train --env ENV --algo ALGO --timesteps T --seed S
-    --env-kwargs ENV_KWARGS --hyperparams HYPERPARAMS``.
+    --env-kwargs ENV_KWARGS --hyperparams HYPERPARAMS [--condition CONDITION]``.
 
     Attributes:
         env_id: the residual environment id it is trained on.
-        env_kwargs: its keywords (plant, base, residual mode and scale, randomization).
+        env_kwargs: its keywords (plant, base, residual mode and scale, randomization), before
+            the condition.
         timesteps: agent steps of training.
         seed: the training run's seed.
         algo: SB3 algorithm.
         hyperparams: SB3 arguments and lc-train's run keys.
+        condition: the condition whose plant it is trained on (:mod:`baselines.conditions`;
+            None: the nominal plant). A plant-side condition is the robot as it is, a tool
+            mounted, which the controllers' models do not have; the reward (the plant's exact
+            energy, never observed) is what carries that plant into the policy.
     """
 
     env_id: str
@@ -72,10 +85,20 @@ class PolicySpec:
     seed: int = 0
     algo: str = "sac"
     hyperparams: dict[str, Any] = field(default_factory=dict)
+    condition: str | None = None
 
     @property
     def base(self) -> str:
         return self.env_kwargs["base"]
+
+    @property
+    def trained_env_kwargs(self) -> dict[str, Any]:
+        """The keywords of the environment it is trained on: ``env_kwargs`` under its condition."""
+        if self.condition is None:
+            return self.env_kwargs
+        from baselines.conditions import get_condition
+
+        return get_condition(self.condition).residual_env_kwargs(self.env_kwargs)
 
 
 #: TD3 with small networks (the shipped files stay small), observation normalization, Gaussian
@@ -101,6 +124,26 @@ _FRICTION_RESIDUAL = {"mode": "push", "scale": 2.0, "base_state": True,
 ELASTIC_RESIDUAL_TRIED = {"base": "elastic-lc+adaptation", "mode": "link", "scale": 1.0, "base_state": True,
                           "base_randomization": {"model_mass_scale": [0.85, 1.15]}, **_ELASTIC_REWARD}
 
+#: friction-lc+adaptation with a gated push and a shift of its energy target (mode ``push_target``),
+#: trained on the plant with the tool of ``payload-0.5kg``: what the controllers' models lack,
+#: the policy learns from the reward on that plant
+_PAYLOAD_RESIDUAL = {"base": "friction-lc+adaptation", "mode": "push_target", "scale": 2.0, "base_state": True,
+                     **_FRICTION_PRECISION_REWARD}
+#: elastic-lc with a link torque of up to ±12 N m on its desired link torque and a shift of its
+#: energy target (mode ``link_target``), trained on the plant of ``payload-1.5kg+delay+noise``: the
+#: payload's gravity torque, up to 11 N m over the motion, which the adaptation cannot resolve
+#: from a noisy balance behind the delay
+_ELASTIC_PAYLOAD_RESIDUAL = {"base": "elastic-lc", "mode": "link_target", "scale": 12.0, "base_state": True,
+                             "energy_weight": 2500.0, "energy_reward_scale": 0.02, "constraint_weight": 2500.0}
+#: where the payload residuals run: the plant they are trained on and the nominal plant (the tool
+#: taken off); on FrictionArm the payload with delay and noise besides. ElasticArm's payload alone
+#: is left out: there the adaptation ends at the exact model's precision (5e-5 J), which a policy
+#: trained behind a delay cannot approach, and designs-elastic has no time for it within 20 minutes
+_ELASTIC_PAYLOAD_CONDITIONS = ("nominal", "payload-1.5kg+delay+noise")
+_FRICTION_PAYLOAD_CONDITIONS = ("nominal", "payload-0.5kg", "payload-0.5kg+delay+noise")
+#: the training seeds of a design shipped over several (its table rows: each seed and their mean)
+SEEDS = (0, 1, 2)
+
 POLICIES: dict[str, PolicySpec] = {
     "friction-lc-residual": PolicySpec(residual_id(FRICTION_ARM), {"base": "friction-lc+adaptation",
                                                                    **_FRICTION_RESIDUAL},
@@ -108,20 +151,37 @@ POLICIES: dict[str, PolicySpec] = {
     "rigid-lc-residual": PolicySpec(residual_id(FRICTION_ARM), {"base": "rigid-lc", "mode": "nullspace", "scale": 2.0,
                                                                 **_FRICTION_REWARD},
                                     _TIMESTEPS, algo="td3", hyperparams=_TD3),
+    **{f"friction-lc-residual-payload-s{seed}": PolicySpec(residual_id(FRICTION_ARM), _PAYLOAD_RESIDUAL, _TIMESTEPS,
+                                                          seed=seed, algo="td3",
+                                                          hyperparams={**_TD3, "eval_episodes": 4},
+                                                          condition="payload-0.5kg")
+       for seed in SEEDS},
+    **{f"elastic-lc-residual-payload-dn-s{seed}": PolicySpec(residual_id(ELASTIC_ARM), _ELASTIC_PAYLOAD_RESIDUAL,
+                                                            _TIMESTEPS, seed=seed, algo="td3",
+                                                            hyperparams={**_TD3, "eval_episodes": 4},
+                                                            condition="payload-1.5kg+delay+noise")
+       for seed in SEEDS},
 }
 
 #: per arm, the hand-written residual rules (baselines.rules), each in the residual environment of
-#: its mode: (design, rule, residual id, its keywords); the base of a learned design in the same
-#: mode, or the arm's best analytic base where none is shipped
-RULE_DESIGNS: dict[str, tuple[tuple[str, str, str, dict[str, Any]], ...]] = {
+#: its mode: (design, rule, residual id, its keywords, the conditions it runs under: None for every
+#: one); the base of a learned design in the same mode, or the arm's best analytic base where none
+#: is shipped, under the conditions that design runs
+RULE_DESIGNS: dict[str, tuple[tuple[str, str, str, dict[str, Any], tuple[str, ...] | None], ...]] = {
     ELASTIC_ARM: (("elastic-lc+adaptation+link_target-integral", "link_target-integral", residual_id(ELASTIC_ARM),
-                   {"base": "elastic-lc+adaptation", "mode": "link_target"}),),
+                   {"base": "elastic-lc+adaptation", "mode": "link_target"}, None),
+                  ("elastic-lc+link_target-integral", "link_target-integral", residual_id(ELASTIC_ARM),
+                   {"base": "elastic-lc", "mode": "link_target"}, _ELASTIC_PAYLOAD_CONDITIONS)),
     FRICTION_ARM: (("friction-lc+adaptation+push-sign-v", "push-sign-v", residual_id(FRICTION_ARM),
-                    {"base": "friction-lc+adaptation", "mode": "push", "scale": 2.0}),),
+                    {"base": "friction-lc+adaptation", "mode": "push", "scale": 2.0}, None),
+                   ("friction-lc+adaptation+push_target-sign-v-integral", "push_target-sign-v-integral",
+                    residual_id(FRICTION_ARM), {"base": "friction-lc+adaptation", "mode": "push_target", "scale": 2.0},
+                    None)),
     ARM: (("friction-lc+adaptation+push-sign-v", "push-sign-v", residual_id(ARM),
-           {"base": "friction-lc+adaptation", "mode": "push"}),),
+           {"base": "friction-lc+adaptation", "mode": "push"}, None),),
     ELASTIC_JOINT_ARM: (("elastic-lc+adaptation+link_target-integral", "link_target-integral",
-                         residual_id(ELASTIC_JOINT_ARM), {"base": "elastic-lc+adaptation", "mode": "link_target"}),),
+                         residual_id(ELASTIC_JOINT_ARM), {"base": "elastic-lc+adaptation", "mode": "link_target"},
+                         None),),
 }
 
 #: per arm, the analytic designs: (design, controller, options)
@@ -136,11 +196,18 @@ ANALYTIC_DESIGNS: dict[str, tuple[tuple[str, str, dict[str, Any]], ...]] = {
     ELASTIC_JOINT_ARM: (("elastic-lc", "elastic-lc", {}), ("cascaded-none", "cascaded", {"feedforward": "none"}),
                         ("elastic-lc+adaptation", "elastic-lc+adaptation", {})),
 }
-#: per arm, the learned designs: (design, shipped policy)
-LEARNED_DESIGNS: dict[str, tuple[tuple[str, str], ...]] = {
-    ELASTIC_ARM: (),
-    FRICTION_ARM: (("friction-lc+adaptation+residual", "friction-lc-residual"),
-                   ("rigid-lc+residual", "rigid-lc-residual")),
+#: per arm, the learned designs: (design, shipped policy, the conditions it runs under: None for
+#: every one); a design over several training seeds is one design per seed, ``<name>-s<seed>``
+#: (:data:`eval.design_tables.SEED_SUFFIX`), whose tables add their mean
+LEARNED_DESIGNS: dict[str, tuple[tuple[str, str, tuple[str, ...] | None], ...]] = {
+    ELASTIC_ARM: tuple((f"elastic-lc+residual-payload-dn-s{seed}", f"elastic-lc-residual-payload-dn-s{seed}",
+                        _ELASTIC_PAYLOAD_CONDITIONS) for seed in SEEDS),
+    FRICTION_ARM: (("friction-lc+adaptation+residual", "friction-lc-residual", None),
+                   ("rigid-lc+residual", "rigid-lc-residual", None),
+                   # trained on the payload's plant: there, with delay and noise besides, and with
+                   # the tool taken off (the nominal plant)
+                   *((f"friction-lc+adaptation+residual-payload-s{seed}", f"friction-lc-residual-payload-s{seed}",
+                      _FRICTION_PAYLOAD_CONDITIONS) for seed in SEEDS)),
     ARM: (),
     ELASTIC_JOINT_ARM: (),
 }

@@ -153,10 +153,14 @@ def _designs(name: str, env_id: str, robot: str | None = None, floquet: bool = T
             cases.append(Case(f"{design}@{condition.name}", env_id, controller,
                               {**_DESIGN_ENV, **plant, **condition.env_kwargs}, {**options, **condition.controller_kwargs},
                               group=design, design=design, condition=condition.name, floquet=nominal))
-        for design, rule, rid, kwargs in RULE_DESIGNS[env_id]:
+        for design, rule, rid, kwargs, runs_under in RULE_DESIGNS[env_id]:
+            if runs_under is not None and condition.name not in runs_under:
+                continue
             cases.append(Case(f"{design}@{condition.name}", rid, rule, condition.residual_env_kwargs({**kwargs, **plant}),
                               group=design, design=design, condition=condition.name, floquet=nominal))
-        for design, policy in LEARNED_DESIGNS[env_id]:
+        for design, policy, runs_under in LEARNED_DESIGNS[env_id]:
+            if runs_under is not None and condition.name not in runs_under:
+                continue
             spec = POLICIES[policy]
             cases.append(Case(f"{design}@{condition.name}", spec.env_id, f"{spec.algo}+{spec.base}",
                               condition.residual_env_kwargs(spec.env_kwargs), policy_dir=str(POLICY_DIR / policy),
@@ -164,7 +168,7 @@ def _designs(name: str, env_id: str, robot: str | None = None, floquet: bool = T
     arm = env_id.split("/")[1].split("-")[0] + ("" if robot is None else f" ({robot})")
     conditions = ", ".join(c.name for c in conditions_for(env_id))
     designs = ", ".join([d for d, *_ in ANALYTIC_DESIGNS[env_id]] + [d for d, *_ in RULE_DESIGNS[env_id]]
-                        + [d for d, _ in LEARNED_DESIGNS[env_id]])
+                        + [d for d, *_ in LEARNED_DESIGNS[env_id]])
     return Scenario(name=name, description=(
         f"The designs compared on {arm}: {designs}, under {conditions}; 5 seeded random starts never used in "
         f"training, 10 s; the learned designs are the shipped eval/policies/ (benchmarks/train_designs.py)"

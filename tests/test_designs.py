@@ -49,8 +49,12 @@ def test_design_scenarios_cover_every_design_under_every_condition(name, env_ids
         cases = [c for c in scenario.cases if lc_envs.registration.plant_id(c.env_id) == env_id]
         pairs = {(c.design, c.condition) for c in cases}
         designs = {c.design for c in cases}
-        assert pairs == {(d, c.name) for d in designs for c in conditions_for(env_id)}
-        assert ({d for d, _ in LEARNED_DESIGNS[env_id]} | {d for d, *_ in ANALYTIC_DESIGNS[env_id]}
+        runs_under = {d: conditions for d, *_, conditions in (*LEARNED_DESIGNS[env_id], *RULE_DESIGNS[env_id])}
+        assert pairs == {(d, c.name) for d in designs for c in conditions_for(env_id)
+                         if runs_under.get(d) is None or c.name in runs_under[d]}
+        assert all(set(conditions) <= {c.name for c in conditions_for(env_id)}
+                   for conditions in runs_under.values() if conditions is not None)
+        assert ({d for d, *_ in LEARNED_DESIGNS[env_id]} | {d for d, *_ in ANALYTIC_DESIGNS[env_id]}
                 | {d for d, *_ in RULE_DESIGNS[env_id]}) == designs
         assert any(d.endswith("+adaptation") for d in designs) and RULE_DESIGNS[env_id]
         # the plant-side conditions are among them: outside the adaptation's model class
@@ -69,7 +73,7 @@ def test_an_adaptive_design_is_its_controller_with_adaptation_under_the_conditio
 
 
 #: the shipped policies: those the design scenarios use
-_SHIPPED = sorted({policy for designs in LEARNED_DESIGNS.values() for _, policy in designs})
+_SHIPPED = sorted({policy for designs in LEARNED_DESIGNS.values() for _, policy, _ in designs})
 
 
 @pytest.mark.parametrize("policy", _SHIPPED)
@@ -78,9 +82,9 @@ def test_shipped_policies_match_their_specs(policy):
     config = json.loads((directory / "config.json").read_text())
     spec = POLICIES[policy]
     assert config["env_id"] == spec.env_id and config["seed"] == spec.seed and config["algo"] == spec.algo
-    assert config["env_kwargs"] == spec.env_kwargs
+    assert config["env_kwargs"] == spec.trained_env_kwargs  # the keywords under its training condition
     learned = LearnedPolicy(directory)
-    env = gym.make(spec.env_id, **spec.env_kwargs)
+    env = gym.make(spec.env_id, **spec.trained_env_kwargs)
     obs, _ = env.reset(seed=0)
     learned.check_env(env)
     action = learned.act(obs)
@@ -128,3 +132,30 @@ def test_the_design_tables_give_each_design_its_ratio_to_its_base_start_by_start
     assert "| friction-lc | 0.15 |" in table
     assert "| friction-lc+adaptation | 0.035 [0.1–0.5×] |" in table  # 0.02/0.2 and 0.05/0.1
     assert "| friction-lc+adaptation | 2 |" in table
+
+
+def test_a_design_over_training_seeds_has_a_row_per_seed_and_their_mean(tmp_path):
+    from eval.design_tables import design_tables
+
+    rows = []
+    energies = {"friction-lc+adaptation": (0.1, 0.2), "friction-lc+adaptation+residual-payload-s0": (0.01, 0.04),
+                "friction-lc+adaptation+residual-payload-s1": (0.03, 0.1)}
+    for design, per_start in energies.items():
+        for condition in ("nominal", "payload-0.5kg"):
+            if design.endswith("-s1") and condition == "nominal":
+                continue  # a design may run under some conditions only
+            for seed, energy in enumerate(per_start):
+                rows.append({"case": f"{design}@{condition}", "seed": seed, "design": design, "condition": condition,
+                             "env": "lc_envs/FrictionArm-v0", "controller": design,
+                             "metrics": {"diverged": False, "energy_rmse": energy, "constraint_rmse": 1e-3,
+                                         "cycle_reached": float(seed), "floquet_max": None}})
+    (tmp_path / "episodes.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    table = design_tables(tmp_path)
+    # each seed against the base start by start (0.01/0.1, 0.04/0.2; 0.03/0.1, 0.1/0.2)
+    assert "| friction-lc+adaptation+residual-payload-s0 | 0.025 [0.1–0.2×] | 0.025 [0.1–0.2×] |" in table
+    assert "| friction-lc+adaptation+residual-payload-s1 | – | 0.065 [0.3–0.5×] |" in table
+    # the mean of the seeds' means, the ratios over every seed and start; where one seed ran, its own
+    assert ("| friction-lc+adaptation+residual-payload (mean of 2 seeds) | 0.025 [0.1–0.2×] | 0.045 [0.1–0.5×] |"
+            in table)
+    # starts on the cycle, the mean over the seeds that ran (one on the nominal plant)
+    assert "| friction-lc+adaptation+residual-payload (mean of 2 seeds) | 1 | 1 |" in table

@@ -108,7 +108,7 @@ def test_adapting_controllers_act_from_the_measured_state_alone(env_id, controll
 
 
 @pytest.mark.parametrize(("rid", "rule", "kwargs"), [(rid, rule, kwargs) for designs in RULE_DESIGNS.values()
-                                                     for _, rule, rid, kwargs in designs])
+                                                     for _, rule, rid, kwargs, _ in designs])
 def test_hand_written_rules_act_from_the_measured_state_alone(rid, rule, kwargs):
     """Each rule design's observations and actions, under a plant-side payload with noise, are
     the same whatever the plant's info holds."""
