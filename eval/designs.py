@@ -156,9 +156,13 @@ POLICIES: dict[str, PolicySpec] = {
                                                           hyperparams={**_TD3, "eval_episodes": 4},
                                                           condition="payload-0.5kg")
        for seed in SEEDS},
+    # the best model by the evaluation's return: under the payload the link torque leaves the
+    # orbit 0.1 rad off whatever the energy, and the orbit error chose checkpoints 4-40x off in
+    # energy (docs/designs.md); eight evaluation starts, for a choice less of the starts' luck
     **{f"elastic-lc-residual-payload-dn-s{seed}": PolicySpec(residual_id(ELASTIC_ARM), _ELASTIC_PAYLOAD_RESIDUAL,
                                                             _TIMESTEPS, seed=seed, algo="td3",
-                                                            hyperparams={**_TD3, "eval_episodes": 4},
+                                                            hyperparams={**_TD3, "eval_episodes": 8,
+                                                                         "select": "mean_reward"},
                                                             condition="payload-1.5kg+delay+noise")
        for seed in SEEDS},
 }

@@ -11,6 +11,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from eval import cli as lc_eval
@@ -204,12 +205,29 @@ def test_lc_train_hyperparameter_files(tmp_path, capsys):
     for values, match in (({"learning_rate": "abc"}, "learning_rate must be a number > 0"),
                           ({"batch_size": -1}, "batch_size must be an integer >= 1"),
                           ({"eval_freq": 0}, "eval_freq must be an integer >= 1"),
-                          ({"gamma": 1.5}, "gamma must be a number > 0 and <= 1")):
+                          ({"gamma": 1.5}, "gamma must be a number > 0 and <= 1"),
+                          ({"select": "reward"}, "select must be one of")):
         path = tmp_path / "values.json"
         path.write_text(json.dumps(values))
         status, err = _cli(lc_train.main, ["--env", F, "--timesteps", "10", "--hyperparams", str(path), "--out",
                                            str(tmp_path / "run"), "--quiet"], capsys)
         assert status == 2 and match in err, err
+
+
+def test_the_best_model_is_chosen_by_the_selected_metric(tmp_path):
+    from train.callbacks import score
+    from train.run import _best_so_far
+
+    rows = [{"mean_reward": -90.0, "energy_rmse": 0.85, "orbit_error": 0.07},
+            {"mean_reward": -34.0, "energy_rmse": 0.02, "orbit_error": 0.14},
+            {"mean_reward": float("nan"), "energy_rmse": 0.5, "orbit_error": None}]
+    for select, best in (("orbit_error", 0), ("energy_rmse", 1), ("mean_reward", 1)):
+        scores = [score(row, select) for row in rows]
+        assert int(np.argmin(scores)) == best, select
+        assert scores[2] == np.inf or select == "energy_rmse"  # a missing value never wins
+    (tmp_path / "evaluations.jsonl").write_text("\n".join(json.dumps(row) for row in rows) + "\n")
+    assert _best_so_far(tmp_path, "mean_reward") == 34.0  # a resumed run continues from the best return
+    assert _best_so_far(tmp_path, "orbit_error") == 0.07
 
 
 def test_a_budget_without_a_gradient_step_warns():

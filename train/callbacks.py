@@ -18,7 +18,15 @@ from eval.metrics import episode_metrics
 from eval.trajectory import rollout
 from train.config import EVAL_SEED_OFFSET
 
-__all__ = ["OrbitEvalCallback", "ProgressBar"]
+__all__ = ["OrbitEvalCallback", "ProgressBar", "score"]
+
+
+def score(entry: dict[str, float], select: str) -> float:
+    """An evaluation's score under ``select``, lower is better (the reward negated); NaN: +inf."""
+    value = entry.get(select)
+    if value is None or not np.isfinite(value):
+        return np.inf
+    return -float(value) if select == "mean_reward" else float(value)
 
 
 class ProgressBar(BaseCallback):
@@ -41,8 +49,9 @@ class OrbitEvalCallback(BaseCallback):
 
     The deterministic policy runs ``n_episodes`` episodes on seeds ``EVAL_SEED_OFFSET + k``
     in one evaluation environment (made once, so its reference orbits are computed once);
-    the mean orbit_error decides the best model (``best_model.zip``). Results are appended
-    to ``evaluations.jsonl`` and written to TensorBoard (``eval/*``) at the step they ran.
+    the mean of ``select`` decides the best model (``best_model.zip``): the lowest orbit_error
+    or energy_rmse, the highest mean_reward. Results are appended to ``evaluations.jsonl`` and
+    written to TensorBoard (``eval/*``) at the step they ran.
 
     Args:
         make_env: builds the evaluation environment.
@@ -50,12 +59,14 @@ class OrbitEvalCallback(BaseCallback):
         eval_freq: environment steps between evaluations.
         n_episodes: episodes per evaluation.
         normalizer: the training's ``VecNormalize`` (its observation statistics), or None.
-        best: the best orbit_error so far (a resumed run continues from its record).
+        best: the best score so far (:func:`score`; a resumed run continues from its record).
+        select: the metric that decides (:data:`train.config.SELECT_BY`).
     """
 
     def __init__(self, make_env: Callable[[], gym.Env], out_dir: Path, eval_freq: int, n_episodes: int,
-                 normalizer=None, best: float = np.inf):
+                 normalizer=None, best: float = np.inf, select: str = "orbit_error"):
         super().__init__()
+        self.select = select
         self.make_env = make_env
         self.out_dir = out_dir
         self.eval_freq = eval_freq
@@ -105,8 +116,8 @@ class OrbitEvalCallback(BaseCallback):
         for key in ("mean_reward", "energy_rmse", "orbit_error"):
             self.logger.record(f"eval/{key}", entry[key])
         self.logger.dump(self.num_timesteps)
-        if orbit < self.best:
-            self.best = orbit
+        if score(entry, self.select) < self.best:
+            self.best = score(entry, self.select)
             self.model.save(self.out_dir / "best_model.zip")
             if self.normalizer is not None:  # the statistics the best model was evaluated with
                 save_normalizer(self.normalizer, self.out_dir / "best_vecnormalize.npz")

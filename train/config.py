@@ -3,8 +3,9 @@
 The hyperparameters are SB3 constructor arguments (over :data:`DEFAULT_HYPERPARAMS` of the
 algorithm) plus keys of the run itself (:data:`RUN_KEYS`): ``normalize`` (observation
 normalization with ``VecNormalize``), ``eval_freq`` (environment steps between evaluations),
-``eval_episodes`` and ``action_noise`` (the standard deviation of Gaussian exploration noise
-on the actions in [−1, 1], for SAC and TD3: a residual should explore near zero).
+``eval_episodes``, ``action_noise`` (the standard deviation of Gaussian exploration noise
+on the actions in [−1, 1], for SAC and TD3: a residual should explore near zero) and ``select``
+(what the best periodic evaluation is chosen by, :data:`SELECT_BY`).
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from typing import Any
 from baselines.learned import ALGORITHMS
 from lc_envs.registration import PLANTS, plant_id, residual_id
 
-__all__ = ["DEFAULT_HYPERPARAMS", "EVAL_SEED_OFFSET", "RUN_KEYS", "TrainConfig"]
+__all__ = ["DEFAULT_HYPERPARAMS", "EVAL_SEED_OFFSET", "RUN_KEYS", "SELECT_BY", "TrainConfig"]
 
 #: evaluation episodes use seeds EVAL_SEED_OFFSET + k, never used in training
 EVAL_SEED_OFFSET = 10_000
@@ -31,7 +32,10 @@ DEFAULT_HYPERPARAMS: dict[str, dict[str, Any]] = {
     "ppo": {"policy": "MlpPolicy", "learning_rate": 3e-4, "n_steps": 2048, "batch_size": 64, "gamma": 0.99},
 }
 #: keys of the hyperparameters that are not SB3 constructor arguments
-RUN_KEYS = ("normalize", "eval_freq", "eval_episodes", "action_noise")
+RUN_KEYS = ("normalize", "eval_freq", "eval_episodes", "action_noise", "select")
+#: what the periodic evaluation's best model is chosen by (``select``): the mean orbit error (the
+#: default) or energy error, lowest; or the mean episode return, highest (SB3's EvalCallback)
+SELECT_BY = ("orbit_error", "energy_rmse", "mean_reward")
 #: the numeric hyperparameters checked before training: name -> (integer, lowest, highest, low inclusive)
 _NUMERIC = {"learning_rate": (False, 0.0, None, False), "gamma": (False, 0.0, 1.0, False), "tau": (False, 0.0, 1.0, False),
             "buffer_size": (True, 1, None, True), "learning_starts": (True, 0, None, True),
@@ -101,6 +105,9 @@ class TrainConfig:
             value = self.hyperparams.get(name)
             if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < 1):
                 raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+        select = self.hyperparams.get("select", SELECT_BY[0])
+        if select not in SELECT_BY:
+            raise ValueError(f"select must be one of {SELECT_BY}, got {select!r}")
         noise = self.hyperparams.get("action_noise")
         if noise is not None:
             if self.algo == "ppo":
@@ -145,6 +152,11 @@ class TrainConfig:
     @property
     def eval_episodes(self) -> int:
         return int(self.hyperparams.get("eval_episodes", 2))
+
+    @property
+    def select(self) -> str:
+        """The evaluation metric the best model is chosen by (:data:`SELECT_BY`)."""
+        return str(self.hyperparams.get("select", SELECT_BY[0]))
 
     def to_json(self) -> dict[str, Any]:
         """The ``config.json`` fields of the run (with the resolved hyperparameters)."""

@@ -7,7 +7,7 @@ directory receives
 - ``config.json``: everything needed to reproduce and to evaluate the run (environment id and
   keywords, base, algorithm, hyperparameters, seed, timesteps, versions);
 - ``model.zip`` (SB3's ``Algo.load``), ``best_model.zip`` (best periodic evaluation by
-  orbit error), ``vecnormalize.npz`` if the hyperparameters ask for ``normalize``,
+  orbit error, or the run key ``select``), ``vecnormalize.npz`` if the hyperparameters ask for ``normalize``,
   ``replay_buffer.npz`` for off-policy algorithms (to ``--resume``; the transitions it holds);
 - ``evaluations.jsonl``: the periodic evaluations (timesteps, mean reward, energy_rmse,
   orbit_error over the evaluation episodes): the learning curve;
@@ -45,7 +45,7 @@ from baselines.policy_files import (
 )
 from eval.records import versions
 from lc_envs.registration import import_packages, make_env
-from train.callbacks import OrbitEvalCallback, ProgressBar
+from train.callbacks import OrbitEvalCallback, ProgressBar, score
 from train.config import TrainConfig
 
 __all__ = ["TrainingBudgetWarning", "train"]
@@ -75,13 +75,12 @@ def _check_resume(config: TrainConfig, out_dir: Path) -> dict[str, Any]:
     return previous
 
 
-def _best_so_far(out_dir: Path) -> float:
+def _best_so_far(out_dir: Path, select: str) -> float:
     path = out_dir / "evaluations.jsonl"
     if not path.exists():
         return np.inf
-    values = [json.loads(line)["orbit_error"] for line in path.read_text().splitlines() if line.strip()]
-    values = [v for v in values if v is not None and np.isfinite(v)]
-    return min(values, default=np.inf)
+    return min((score(json.loads(line), select) for line in path.read_text().splitlines() if line.strip()),
+               default=np.inf)
 
 
 def train(config: TrainConfig, out_dir: Path, resume: bool = False, show_progress: bool = True) -> Path:
@@ -155,7 +154,8 @@ def train(config: TrainConfig, out_dir: Path, resume: bool = False, show_progres
     callbacks = CallbackList([
         ProgressBar(config.timesteps, show_progress),
         OrbitEvalCallback(lambda: make_env(config.env_id, **config.env_kwargs), out_dir, config.eval_freq,
-                          config.eval_episodes, normalizer, best=_best_so_far(out_dir) if resume else np.inf),
+                          config.eval_episodes, normalizer,
+                          best=_best_so_far(out_dir, config.select) if resume else np.inf, select=config.select),
     ])
     try:
         # log_interval=1: SB3's rollout/ curves from the first episode (its default waits for four)
