@@ -41,7 +41,8 @@ contract of :mod:`baselines.residual`); docs/designs.md has the evidence for the
   the conditions evaluated), or one plant-side condition's plant (:attr:`PolicySpec.condition`:
   the policy of one robot as it is, with its tool), seeded random starts, 10 s episodes, the
   agent at 100 Hz; the shipped model is the best periodic evaluation (seeds 10000+, never
-  those of the scenarios), on the plant it is trained on.
+  those of the scenarios), on the plant it is trained on: by orbit error, or by return where
+  the orbit error does not follow the energy (``select``, the ElasticArm payload residuals).
 """
 
 from __future__ import annotations
