@@ -158,7 +158,7 @@ POLICIES: dict[str, PolicySpec] = {
                                                           condition="payload-0.5kg")
        for seed in SEEDS},
     # the best model by the evaluation's return: under the payload the link torque leaves the
-    # orbit 0.1 rad off whatever the energy, and the orbit error chose checkpoints 4-40x off in
+    # orbit 0.1 rad off whatever the energy, and the orbit error chose checkpoints 4-41x off in
     # energy (docs/designs.md); eight evaluation starts, for a choice less of the starts' luck
     **{f"elastic-lc-residual-payload-dn-s{seed}": PolicySpec(residual_id(ELASTIC_ARM), _ELASTIC_PAYLOAD_RESIDUAL,
                                                             _TIMESTEPS, seed=seed, algo="td3",

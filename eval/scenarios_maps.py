@@ -142,25 +142,27 @@ DESIGN_FIRST_SEED = 20_000
 _DESIGN_ENV = {"episode_seconds": 10.0, "initial_state": "random"}
 
 
+def _under(designs: tuple[tuple, ...], condition: str) -> tuple[tuple, ...]:
+    """The designs of a table (their last field: the conditions they run under, None for every
+    one) that run under ``condition``."""
+    return tuple(d for d in designs if d[-1] is None or condition in d[-1])
+
+
 def _designs(name: str, env_id: str, robot: str | None = None, floquet: bool = True) -> Scenario:
     plant = {} if robot is None else {"robot": robot}
     cases = []
     for condition in conditions_for(env_id):
         # the return maps on the nominal plant only: under every condition they would double
-        # designs-elastic's time (about 25 s a case, 78 cases), and the comparison is the errors
+        # designs-elastic's time (about 25 s a case, 86 cases), and the comparison is the errors
         nominal = condition.name == "nominal"
         for design, controller, options in ANALYTIC_DESIGNS[env_id]:
             cases.append(Case(f"{design}@{condition.name}", env_id, controller,
                               {**_DESIGN_ENV, **plant, **condition.env_kwargs}, {**options, **condition.controller_kwargs},
                               group=design, design=design, condition=condition.name, floquet=nominal))
-        for design, rule, rid, kwargs, runs_under in RULE_DESIGNS[env_id]:
-            if runs_under is not None and condition.name not in runs_under:
-                continue
+        for design, rule, rid, kwargs, _ in _under(RULE_DESIGNS[env_id], condition.name):
             cases.append(Case(f"{design}@{condition.name}", rid, rule, condition.residual_env_kwargs({**kwargs, **plant}),
                               group=design, design=design, condition=condition.name, floquet=nominal))
-        for design, policy, runs_under in LEARNED_DESIGNS[env_id]:
-            if runs_under is not None and condition.name not in runs_under:
-                continue
+        for design, policy, _ in _under(LEARNED_DESIGNS[env_id], condition.name):
             spec = POLICIES[policy]
             cases.append(Case(f"{design}@{condition.name}", spec.env_id, f"{spec.algo}+{spec.base}",
                               condition.residual_env_kwargs(spec.env_kwargs), policy_dir=str(POLICY_DIR / policy),

@@ -116,8 +116,9 @@ class OrbitEvalCallback(BaseCallback):
         for key in ("mean_reward", "energy_rmse", "orbit_error"):
             self.logger.record(f"eval/{key}", entry[key])
         self.logger.dump(self.num_timesteps)
-        if score(entry, self.select) < self.best:
-            self.best = score(entry, self.select)
+        current = score(entry, self.select)
+        if current < self.best:
+            self.best = current
             self.model.save(self.out_dir / "best_model.zip")
             if self.normalizer is not None:  # the statistics the best model was evaluated with
                 save_normalizer(self.normalizer, self.out_dir / "best_vecnormalize.npz")

@@ -105,9 +105,8 @@ class TrainConfig:
             value = self.hyperparams.get(name)
             if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < 1):
                 raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
-        select = self.hyperparams.get("select", SELECT_BY[0])
-        if select not in SELECT_BY:
-            raise ValueError(f"select must be one of {SELECT_BY}, got {select!r}")
+        if self.hyperparams.get("select", SELECT_BY[0]) not in SELECT_BY:
+            raise ValueError(f"select must be one of {SELECT_BY}, got {self.hyperparams['select']!r}")
         noise = self.hyperparams.get("action_noise")
         if noise is not None:
             if self.algo == "ppo":
