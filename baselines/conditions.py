@@ -38,7 +38,9 @@ proportion, or where the error is not in the links at all:
   the motors 20 % heavier than the description states (Paper E's controller uses both);
 - ``link-friction`` (ElasticArm): viscous and Coulomb friction on the link joints
   (0.2 N m s/rad, 0.2 N m), which Paper E's model E(3) does not have;
-- ``payload-...+delay+noise``: the payload together with ``delay-3`` and ``obs-noise``.
+- ``payload-...+delay+noise``: the payload together with ``delay-3`` and ``obs-noise``;
+  ``stiffness-10%+delay+noise`` (ElasticArm): the softer springs with both, where the drive's
+  identification no longer resolves K.
 
 A condition's controller options go to the analytic controller of a case, or to the base of
 a residual policy (``base_kwargs``); its plant options go to the environment.
@@ -118,6 +120,8 @@ def _plant_side() -> tuple[Condition, ...]:
                   env_kwargs={"com_offset": [0.02, 0.0, 0.0]}),
         Condition("stiffness-10%", "plant: springs 10 % softer than the controllers' model",
                   env_kwargs={"stiffness_scale": 0.9}),
+        Condition("stiffness-10%+delay+noise", "plant: springs 10 % softer than the controllers' model; with delay-3 "
+                  "and obs-noise", env_kwargs={"stiffness_scale": 0.9, **_DELAY_NOISE}),
         Condition("motor-inertia+20%", "plant: motor inertia 20 % above the controllers' model",
                   env_kwargs={"motor_inertia_scale": 1.2}),
         Condition("link-friction", "plant: link-joint friction f_v = f_c = 0.2 (Paper E's model has none)",

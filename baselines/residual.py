@@ -27,6 +27,10 @@ ways of :mod:`baselines.residual_modes` (``.mode``). It is a ``gym.Env`` of its 
   controller's model knows: a payload, spring or motor errors, friction; the base is rebuilt
   on the new plant, from the plant's description as ever). A base that fails (no constrained minimum, non-finite torques) ends
   the episode with ``truncated=True`` and the reason in ``info``.
+- ``rule`` and ``gate`` (:mod:`baselines.supervision`): the agent's action is added to a
+  hand-written rule's of the mode and scaled by a gate that opens only where the base's model
+  measures a steady constraint error, so that the design is the rule wherever the base holds
+  its model's submanifold.
 
 **The observation contract.** What the agent observes is the measured plant state (with the
 plant's noise and delay), H_d, and what the base, the features and the mode compute from it
@@ -61,6 +65,7 @@ from baselines.policy import AnalyticController
 from baselines.protocol import check_unwrapped_spaces
 from baselines.registry import make_controller
 from baselines.residual_modes import ResidualMode, make_mode
+from baselines.supervision import Supervision
 from lc_envs.constrained_minimum import ConstrainedMinimumError
 from lc_envs.registration import PLANTS, check_episode_steps, make_env
 from lc_envs.validation import as_scalar, as_vector
@@ -95,13 +100,18 @@ class ResidualEnv(gym.Env):
             for a payload (:func:`draw_plant_options`); needs ``plant_factory``.
         plant_factory: builds the plant with extra keywords (``plant_factory(**drawn)``); the
             residual ids pass one.
+        rule: a hand-written rule of the mode (:data:`baselines.rules.RULES`) acting beside the
+            agent (:mod:`baselines.supervision`), or None.
+        gate: (x_low, x_high), the base's filtered constraint error where the agent's action
+            starts to act and where it acts fully (:mod:`baselines.supervision`), or None.
     """
 
     def __init__(self, plant: gym.Env, base: Any, scale: float, mode: str | ResidualMode = "torque",
                  action_repeat: int = 1, base_kwargs: dict[str, Any] | None = None,
                  base_randomization: dict[str, Any] | None = None, base_state: bool = False,
                  mode_kwargs: dict[str, Any] | None = None, plant_randomization: dict[str, Any] | None = None,
-                 plant_factory: Callable[..., gym.Env] | None = None):
+                 plant_factory: Callable[..., gym.Env] | None = None, rule: str | None = None,
+                 gate: tuple[float, float] | None = None):
         check_unwrapped_spaces(plant, "ResidualEnv")  # it sends the plant torques in N m
         self._plant_env = plant
         self.plant = plant.unwrapped.plant
@@ -139,6 +149,15 @@ class ResidualEnv(gym.Env):
         self.obs_slices = self._feature_slices()
         size = max(s.stop for s in self.obs_slices.values())
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(size,), dtype=np.float64)
+        self.supervision = None
+        if rule is not None or gate is not None:
+            if self.base is None:
+                raise ValueError("rule and gate act on a base controller's view; base='none' takes neither")
+            self.supervision = Supervision(self, rule, gate)  # its rule reads the slices above
+            for name, n in self.supervision.feature_sizes():
+                self.obs_slices[name] = slice(size, size + n)
+                size += n
+            self.observation_space = spaces.Box(-np.inf, np.inf, shape=(size,), dtype=np.float64)
         self._obs: np.ndarray | None = None  # the plant's last observation
         self._last = np.zeros(size)
 
@@ -189,13 +208,17 @@ class ResidualEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         """Reset the plant and the base controller (drawing its randomized options first);
         ``options["base_state"]`` (a :meth:`base_state_dict`) then restores the base
-        controller's internal state, the other options go to the plant. ``info["base_kwargs"]``
-        holds the options drawn."""
+        controller's internal state and ``options["supervision_state"]`` (a
+        :meth:`supervision_state_dict`) the rule's and the gate's; the other options go to the
+        plant. ``info["base_kwargs"]`` holds the options drawn."""
         super().reset(seed=seed)
         options = dict(options or {})
         base_state = options.pop("base_state", None)
         if base_state is not None and self.base is None:
             raise ValueError("options['base_state'] needs a base controller")
+        supervision_state = options.pop("supervision_state", None)
+        if supervision_state is not None and self.supervision is None:
+            raise ValueError("options['supervision_state'] needs a rule or a gate")
         if seed is not None:
             self._rng = np.random.default_rng([seed, 0x5EED])
         if self.plant_randomization:
@@ -221,6 +244,10 @@ class ResidualEnv(gym.Env):
                 self.base.load_state_dict(base_state)
         self._obs = obs
         self._last = self._features(obs)
+        if supervision_state is not None:
+            self.supervision.load_state_dict(supervision_state)
+            entries = self.supervision.entries()
+            self._last = np.concatenate([self._last[:-entries.size], entries])
         return self._last, info
 
     def step(self, action):
@@ -230,8 +257,11 @@ class ResidualEnv(gym.Env):
         if not np.isfinite(a).all():
             raise ValueError(f"residual action contains NaN or inf: {a.tolist()}")
         a = np.clip(a, -1.0, 1.0)
-        total, sums, peak = 0.0, dict.fromkeys(_SUMMED, 0.0), 0.0
+        if self.supervision is not None:
+            a = self.supervision.action(a)
+        total, sums, peak, ticks = 0.0, dict.fromkeys(_SUMMED, 0.0), 0.0, 0
         for _ in range(self.action_repeat):
+            ticks += 1
             try:
                 u_res = self.mode.torque(a, self._obs)
                 u_base = self._base_torque(a, u_res if self._through_base else None)
@@ -252,7 +282,7 @@ class ResidualEnv(gym.Env):
         # effort over every tick of the agent step: a record taken once per agent step would miss the peaks
         info = dict(info, **sums, peak_torque=peak, base_torque=u_base, residual_torque=u_res)
         if not info["diverged"]:  # a diverged plant repeats its last valid observation: so do the features
-            self._last = self._features(obs)
+            self._last = self._features(obs, ticks)
         return self._last.copy(), total, terminated, truncated, info
 
     def render(self):
@@ -264,6 +294,10 @@ class ResidualEnv(gym.Env):
     def base_state_dict(self) -> dict[str, np.ndarray] | None:
         """A copy of the base controller's internal state (None without a base)."""
         return None if self.base is None else self.base.state_dict()
+
+    def supervision_state_dict(self) -> dict[str, np.ndarray] | None:
+        """A copy of the rule's and the gate's state (None without either)."""
+        return None if self.supervision is None else self.supervision.state_dict()
 
     # --- internals --------------------------------------------------------------------------
 
@@ -279,7 +313,8 @@ class ResidualEnv(gym.Env):
         task, which is for the reward and the metrics)."""
         return self.plant.nominal.task if self.base is None else self.base.task
 
-    def _features(self, obs: np.ndarray) -> np.ndarray:
+    def _features(self, obs: np.ndarray, ticks: int | None = None) -> np.ndarray:
+        """The observation at the plant's ``obs``, ``ticks`` control ticks after the last (None: at reset)."""
         base = self.base  # drawn anew at each reset
         h, x, xdot, v = self.model_task.terms(obs[self._q_slice], obs[self._qdot_slice])
         h_d = obs[self._h_d_index]
@@ -289,7 +324,12 @@ class ResidualEnv(gym.Env):
             if self._base_state:
                 parts += [np.ravel(v) for v in _public_state(base)]
         parts += self.mode.features(obs)
-        return np.concatenate(parts).astype(np.float64)
+        features = np.concatenate(parts).astype(np.float64)
+        if self.supervision is None:
+            return features
+        # the rule and the gate read the features above; once per observation, as a policy acts
+        entries = self.supervision.reset(features) if ticks is None else self.supervision.observe(features, ticks)
+        return np.concatenate([features, entries])
 
     def _base_failed(self, err: Exception):
         info = self.plant.end_episode(f"diverged: base controller failed at t={self.plant.time:.4f} s: {err}")
@@ -400,7 +440,7 @@ class ZeroResidual:
 
 #: ResidualEnv's keywords (every other keyword of a residual id goes to the plant)
 RESIDUAL_KEYS = ("base", "scale", "mode", "action_repeat", "base_kwargs", "base_state", "base_randomization",
-                 "mode_kwargs", "plant_randomization")
+                 "mode_kwargs", "plant_randomization", "rule", "gate")
 #: the residual ids' defaults, sized for learning: 10 s episodes from seeded random starts,
 #: the agent acting every 10 control ticks (100 Hz): 1000 agent steps per episode
 RESIDUAL_DEFAULTS = {"episode_seconds": 10.0, "initial_state": "random", "action_repeat": 10}
@@ -413,7 +453,8 @@ def make_residual_env(plant_id: str, /, **kwargs: Any) -> ResidualEnv:
     for learning from scratch), ``scale`` [N m] (default the plant's ``residual_scale`` where
     the mode acts; without a base, the motor torque limit), ``mode``, ``mode_kwargs``,
     ``action_repeat``, ``base_kwargs``, ``base_state``, ``base_randomization``,
-    ``plant_randomization`` (see :class:`ResidualEnv`); every other keyword goes to the plant (see its environment).
+    ``plant_randomization``, ``rule``, ``gate`` (see :class:`ResidualEnv`); every other keyword goes
+    to the plant (see its environment).
     Defaults that differ from the plant's: :data:`RESIDUAL_DEFAULTS`.
     """
     declaration = PLANTS[plant_id]

@@ -14,13 +14,16 @@ contract of :mod:`baselines.residual`); docs/designs.md has the evidence for the
   from the link-side energy balance, and with them (``identify_drive``, on by default with the
   adaptation) the springs' K and the motors' B from the motors' momentum balance
   (:mod:`baselines.drive_identification`), the errors the link-side balance cannot see.
-- elastic-lc + residual, mode ``link_target`` (seeds 0–2): trained on the plant of
-  ``payload-1.5kg+delay+noise``, where the adaptation cannot resolve the payload's lever from a
-  noisy balance behind the delay and makes things worse on some starts. A link torque of up
-  to ±12 N m (the payload's gravity torque reaches 11 N m over the motion) and a shift of the
-  energy target. A residual on the adapting base under the model-side errors
-  (:data:`ELASTIC_RESIDUAL_TRIED`) was worse than the base at every periodic evaluation: there
-  the adaptation leaves errors at the level of the exact model (docs/designs.md).
+- elastic-lc + link_target-integral + residual, mode ``link_target`` (seeds 0–2 each): trained
+  on the plant of ``payload-1.5kg+delay+noise`` or of ``stiffness-10%+delay+noise``, where the
+  adaptation cannot resolve the payload's lever or the springs' stiffness from a noisy balance
+  behind the delay. A link torque of up to ±12 N m (the payload's gravity torque reaches 11 N m
+  over the motion) and a shift of the energy target, weighed against the rule of the mode by a
+  gate on the base's filtered constraint error (:mod:`baselines.supervision`): where elastic-lc
+  holds its model's submanifold (the nominal plant) the design is the rule, where the plant
+  leaves it off (2–4 cm) the agent acts. A residual on the adapting base under the model-side
+  errors (:data:`ELASTIC_RESIDUAL_TRIED`) was worse than the base at every periodic evaluation:
+  there the adaptation leaves errors at the level of the exact model (docs/designs.md).
 - friction-lc+adaptation + residual, mode ``push_target``, payload (seeds 0–2): trained on the
   plant of ``payload-0.5kg``, where the adaptation's bounded candidate stalls the arm.
 - friction-lc+adaptation + residual, mode ``push``: the base corrects its own model; what no
@@ -136,11 +139,18 @@ _PAYLOAD_RESIDUAL = {"base": "friction-lc+adaptation", "mode": "push_target", "s
 #: from a noisy balance behind the delay
 _ELASTIC_PAYLOAD_RESIDUAL = {"base": "elastic-lc", "mode": "link_target", "scale": 12.0, "base_state": True,
                              "energy_weight": 2500.0, "energy_reward_scale": 0.02, "constraint_weight": 2500.0}
+#: the same residual weighed against the rule of its mode by a gate on the base's filtered
+#: constraint error (baselines.supervision): the rule alone where elastic-lc holds its model's
+#: submanifold (the nominal plant, x -> 6e-7), the agent alone where the tool leaves it 3.7 cm off
+_ELASTIC_SUPERVISED_RESIDUAL = {**_ELASTIC_PAYLOAD_RESIDUAL, "rule": "link_target-integral", "gate": [0.005, 0.01]}
 #: where the payload residuals run: the plant they are trained on and the nominal plant (the tool
 #: taken off); on FrictionArm the payload with delay and noise besides. ElasticArm's payload alone
 #: is left out: there the adaptation ends at the exact model's precision (5e-5 J), which a policy
 #: trained behind a delay cannot approach, and designs-elastic has no time for it within 20 minutes
 _ELASTIC_PAYLOAD_CONDITIONS = ("nominal", "payload-1.5kg+delay+noise")
+_ELASTIC_STIFFNESS_CONDITIONS = ("nominal", "stiffness-10%+delay+noise")
+#: the rule of the elastic residuals' mode on their base, wherever one of them runs
+_ELASTIC_RULE_CONDITIONS = ("nominal", "payload-1.5kg+delay+noise", "stiffness-10%+delay+noise")
 _FRICTION_PAYLOAD_CONDITIONS = ("nominal", "payload-0.5kg", "payload-0.5kg+delay+noise")
 #: the training seeds of a design shipped over several (its table rows: each seed and their mean)
 SEEDS = (0, 1, 2)
@@ -160,11 +170,21 @@ POLICIES: dict[str, PolicySpec] = {
     # the best model by the evaluation's return: under the payload the link torque leaves the
     # orbit 0.1 rad off whatever the energy, and the orbit error chose checkpoints 4-41x off in
     # energy (docs/designs.md); eight evaluation starts, for a choice less of the starts' luck
-    **{f"elastic-lc-residual-payload-dn-s{seed}": PolicySpec(residual_id(ELASTIC_ARM), _ELASTIC_PAYLOAD_RESIDUAL,
-                                                            _TIMESTEPS, seed=seed, algo="td3",
-                                                            hyperparams={**_TD3, "eval_episodes": 8,
-                                                                         "select": "mean_reward"},
-                                                            condition="payload-1.5kg+delay+noise")
+    **{f"elastic-lc-rule-residual-payload-dn-s{seed}": PolicySpec(residual_id(ELASTIC_ARM),
+                                                                 _ELASTIC_SUPERVISED_RESIDUAL, _TIMESTEPS, seed=seed,
+                                                                 algo="td3",
+                                                                 hyperparams={**_TD3, "eval_episodes": 8,
+                                                                              "select": "mean_reward"},
+                                                                 condition="payload-1.5kg+delay+noise")
+       for seed in SEEDS},
+    # the same design trained under softer springs behind the delay and noise, where the drive's
+    # identification does not resolve K and every analytic design stays 9-10 % of H_d off
+    **{f"elastic-lc-rule-residual-stiffness-dn-s{seed}": PolicySpec(residual_id(ELASTIC_ARM),
+                                                                   _ELASTIC_SUPERVISED_RESIDUAL, _TIMESTEPS, seed=seed,
+                                                                   algo="td3",
+                                                                   hyperparams={**_TD3, "eval_episodes": 8,
+                                                                                "select": "mean_reward"},
+                                                                   condition="stiffness-10%+delay+noise")
        for seed in SEEDS},
 }
 
@@ -176,7 +196,7 @@ RULE_DESIGNS: dict[str, tuple[tuple[str, str, str, dict[str, Any], tuple[str, ..
     ELASTIC_ARM: (("elastic-lc+adaptation+link_target-integral", "link_target-integral", residual_id(ELASTIC_ARM),
                    {"base": "elastic-lc+adaptation", "mode": "link_target"}, None),
                   ("elastic-lc+link_target-integral", "link_target-integral", residual_id(ELASTIC_ARM),
-                   {"base": "elastic-lc", "mode": "link_target"}, _ELASTIC_PAYLOAD_CONDITIONS)),
+                   {"base": "elastic-lc", "mode": "link_target"}, _ELASTIC_RULE_CONDITIONS)),
     FRICTION_ARM: (("friction-lc+adaptation+push-sign-v", "push-sign-v", residual_id(FRICTION_ARM),
                     {"base": "friction-lc+adaptation", "mode": "push", "scale": 2.0}, None),
                    ("friction-lc+adaptation+push_target-sign-v-integral", "push_target-sign-v-integral",
@@ -205,8 +225,10 @@ ANALYTIC_DESIGNS: dict[str, tuple[tuple[str, str, dict[str, Any]], ...]] = {
 #: every one); a design over several training seeds is one design per seed, ``<name>-s<seed>``
 #: (:data:`eval.design_tables.SEED_SUFFIX`), whose tables add their mean
 LEARNED_DESIGNS: dict[str, tuple[tuple[str, str, tuple[str, ...] | None], ...]] = {
-    ELASTIC_ARM: tuple((f"elastic-lc+residual-payload-dn-s{seed}", f"elastic-lc-residual-payload-dn-s{seed}",
-                        _ELASTIC_PAYLOAD_CONDITIONS) for seed in SEEDS),
+    ELASTIC_ARM: tuple((f"elastic-lc+link_target-integral+residual-payload-dn-s{seed}",
+                        f"elastic-lc-rule-residual-payload-dn-s{seed}", _ELASTIC_PAYLOAD_CONDITIONS) for seed in SEEDS)
+    + tuple((f"elastic-lc+link_target-integral+residual-stiffness-dn-s{seed}",
+             f"elastic-lc-rule-residual-stiffness-dn-s{seed}", _ELASTIC_STIFFNESS_CONDITIONS) for seed in SEEDS),
     FRICTION_ARM: (("friction-lc+adaptation+residual", "friction-lc-residual", None),
                    ("rigid-lc+residual", "rigid-lc-residual", None),
                    # trained on the payload's plant: there, with delay and noise besides, and with

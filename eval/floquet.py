@@ -196,11 +196,13 @@ class _ClosedLoop:
         return self.plant.plant_state()
 
     def freeze(self) -> None:
-        """Record what ``set_state`` restores: the policy's state and the pending actions."""
+        """Record what ``set_state`` restores: the policy's state, the pending actions, and a residual
+        environment's base, rule and gate."""
         self._policy_state = self.policy.state_dict()
         self._pending = self.plant.pending_actions()
         residual = _residual(self.env)
         self._base_state = None if residual is None else residual.base_state_dict()
+        self._supervision_state = None if residual is None else residual.supervision_state_dict()
 
     def set_state(self, x: np.ndarray) -> None:
         options = {k: x[s] for k, s in self.slices.items()}
@@ -208,6 +210,8 @@ class _ClosedLoop:
             options["pending_actions"] = self._pending
         if self._base_state is not None:
             options["base_state"] = self._base_state
+        if self._supervision_state is not None:
+            options["supervision_state"] = self._supervision_state
         self.obs, _ = self.env.reset(seed=self.seed, options=options)
         self.policy.load_state_dict(self._policy_state)
         self._tick = 0

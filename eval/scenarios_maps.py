@@ -164,9 +164,12 @@ def _designs(name: str, env_id: str, robot: str | None = None, floquet: bool = T
                               group=design, design=design, condition=condition.name, floquet=nominal))
         for design, policy, _ in _under(LEARNED_DESIGNS[env_id], condition.name):
             spec = POLICIES[policy]
+            # a gated design's return map on the nominal plant is its rule's: on the settled cycle
+            # the base's filtered constraint error stays far below the gate (baselines.supervision)
+            gated = spec.env_kwargs.get("gate") is not None
             cases.append(Case(f"{design}@{condition.name}", spec.env_id, f"{spec.algo}+{spec.base}",
                               condition.residual_env_kwargs(spec.env_kwargs), policy_dir=str(POLICY_DIR / policy),
-                              group=design, design=design, condition=condition.name, floquet=nominal))
+                              group=design, design=design, condition=condition.name, floquet=nominal and not gated))
     arm = env_id.split("/")[1].split("-")[0] + ("" if robot is None else f" ({robot})")
     conditions = ", ".join(c.name for c in conditions_for(env_id))
     designs = ", ".join([d for d, *_ in ANALYTIC_DESIGNS[env_id]] + [d for d, *_ in RULE_DESIGNS[env_id]]

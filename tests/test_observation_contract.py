@@ -18,7 +18,7 @@ from baselines import make_controller
 from baselines.residual import ResidualEnv
 from baselines.residual_modes import MODES
 from baselines.rules import RULES
-from eval.designs import RULE_DESIGNS
+from eval.designs import LEARNED_DESIGNS, POLICIES, RULE_DESIGNS
 
 #: the plant's exact task quantities in ``info``
 TASK_KEYS = ("H", "H_tilde", "x", "xdot", "v")
@@ -44,7 +44,7 @@ def _residual_env(rid: str, blind: bool, env_class: type[ResidualEnv] = Residual
     blinded (what the residual environment receives from the plant)."""
     made = gym.make(rid, action_repeat=2, **kwargs).unwrapped
     plant = _Blind(made.plant) if blind else made.plant
-    options = {k: kwargs[k] for k in ("base_kwargs", "base_state") if k in kwargs}
+    options = {k: kwargs[k] for k in ("base_kwargs", "base_state", "rule", "gate") if k in kwargs}
     return env_class(plant, kwargs.get("base", made.base), made.scale, mode=made.mode, action_repeat=2, **options)
 
 
@@ -78,6 +78,29 @@ def test_residual_observations_and_actions_ignore_the_plants_task_info(rid, mode
     for a, b in zip(seeing, blind, strict=True):
         np.testing.assert_array_equal(a, b)
     assert np.isfinite(seeing[0]).all()
+
+
+def _learned_environments() -> list[tuple[str, dict]]:
+    """The environment of every learned design, once per set of keywords (the seeds share theirs)."""
+    out = {}
+    for designs in LEARNED_DESIGNS.values():
+        for _, policy, _ in designs:
+            spec = POLICIES[policy]
+            kwargs = spec.trained_env_kwargs
+            out.setdefault(repr(sorted(kwargs.items())), (spec.env_id, kwargs))
+    return list(out.values())
+
+
+@pytest.mark.parametrize(("rid", "kwargs"), _learned_environments())
+def test_every_learned_designs_environment_ignores_the_plants_task_info(rid, kwargs):
+    """The environment each shipped policy acts in, under the plant it was trained on (a rule and a
+    gate included), gives the same observations and torques whatever the plant's info holds."""
+    kwargs = {**kwargs, "episode_seconds": 0.5}
+    seeing = _run_residual(_residual_env(rid, False, **kwargs))
+    blind = _run_residual(_residual_env(rid, True, **kwargs))
+    for a, b in zip(seeing, blind, strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert np.abs(seeing[1]).max() > 0.0
 
 
 @pytest.mark.parametrize(("env_id", "controller", "options"), [

@@ -1,8 +1,11 @@
-"""Callbacks of a training run: a progress bar and the periodic orbit-metric evaluation."""
+"""Callbacks of a training run: a progress bar, the periodic orbit-metric evaluation, and a clean
+stop on SIGINT."""
 
 from __future__ import annotations
 
 import json
+import signal
+import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -18,7 +21,7 @@ from eval.metrics import episode_metrics
 from eval.trajectory import rollout
 from train.config import EVAL_SEED_OFFSET
 
-__all__ = ["OrbitEvalCallback", "ProgressBar", "score"]
+__all__ = ["OrbitEvalCallback", "ProgressBar", "StopOnInterrupt", "score"]
 
 
 def score(entry: dict[str, float], select: str) -> float:
@@ -27,6 +30,35 @@ def score(entry: dict[str, float], select: str) -> float:
     if value is None or not np.isfinite(value):
         return np.inf
     return -float(value) if select == "mean_reward" else float(value)
+
+
+class StopOnInterrupt(BaseCallback):
+    """Ends ``learn()`` at the next environment step after SIGINT (Ctrl-C), instead of letting a
+    KeyboardInterrupt land wherever the main thread is: inside a lock that TensorBoard's writer
+    thread shares with it, such an interrupt has left the process hung at exit. ``interrupted``
+    says whether it stopped the run; a second SIGINT interrupts at once (the previous handler
+    is back after the first). Only where the callback runs on the main thread (signals go there)."""
+
+    def __init__(self):
+        super().__init__()
+        self.interrupted = False
+        self._previous = None
+
+    def _on_training_start(self) -> None:
+        if threading.current_thread() is threading.main_thread():
+            self._previous = signal.signal(signal.SIGINT, self._handle)
+
+    def _handle(self, signum, frame) -> None:
+        self.interrupted = True
+        signal.signal(signal.SIGINT, self._previous)
+
+    def _on_step(self) -> bool:
+        return not self.interrupted
+
+    def _on_training_end(self) -> None:
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)
+            self._previous = None
 
 
 class ProgressBar(BaseCallback):

@@ -45,7 +45,7 @@ from baselines.policy_files import (
 )
 from eval.records import versions
 from lc_envs.registration import import_packages, make_env
-from train.callbacks import OrbitEvalCallback, ProgressBar, score
+from train.callbacks import OrbitEvalCallback, ProgressBar, StopOnInterrupt, score
 from train.config import TrainConfig
 
 __all__ = ["TrainingBudgetWarning", "train"]
@@ -89,6 +89,7 @@ def train(config: TrainConfig, out_dir: Path, resume: bool = False, show_progres
     Raises:
         ValueError: bad keywords, an existing run without ``resume``, or a ``resume`` that
             would change the run or not extend it.
+        KeyboardInterrupt: SIGINT during training, after the run so far is saved.
     """
     out_dir = Path(out_dir)
     if config.timesteps <= config.first_update:
@@ -151,7 +152,9 @@ def train(config: TrainConfig, out_dir: Path, resume: bool = False, show_progres
         model = cls(env=venv, seed=config.seed, device="cpu", tensorboard_log=tb, verbose=0, **noise,
                     **config.sb3_kwargs)
         remaining = config.timesteps
+    stop = StopOnInterrupt()
     callbacks = CallbackList([
+        stop,
         ProgressBar(config.timesteps, show_progress),
         OrbitEvalCallback(lambda: make_env(config.env_id, **config.env_kwargs), out_dir, config.eval_freq,
                           config.eval_episodes, normalizer,
@@ -164,6 +167,8 @@ def train(config: TrainConfig, out_dir: Path, resume: bool = False, show_progres
     finally:  # an interrupted run is saved too, so that --resume can extend it
         _save(model, normalizer, out_dir)
         venv.close()
+    if stop.interrupted:  # stopped cleanly at a step: the caller reports it as an interrupt
+        raise KeyboardInterrupt
     return out_dir / "model.zip"
 
 

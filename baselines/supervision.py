@@ -1,0 +1,151 @@
+"""A residual that starts from the rule of its mode and acts only where the base is off its model's
+submanifold: :class:`Supervision`, the ``rule`` and ``gate`` keywords of
+:class:`~baselines.residual.ResidualEnv`.
+
+A residual trained on one plant (a tool mounted, which no controller's model has) learns what
+the base lacks there, and its torques are pure error on every other plant: on the nominal plant,
+where the base and the rule of its mode hold the cycle at the exact model's precision, a policy
+of the robot with its tool ended 2500–4700× above its base (docs/designs.md). Two keywords bound
+that cost:
+
+- ``rule``: a hand-written rule of the mode (:mod:`baselines.rules`) acts where the agent does
+  not, a = (1 − g) a_rule + g a_agent, g the gate below (g ≡ 1 without one: the agent alone). At
+  g = 0 the design is the rule: the best non-learned design of the mode is what the learned
+  one falls back to, not a base it has to rediscover; at g = 1 the agent acts alone, with the
+  rule's action in its observation.
+- ``gate`` = (x_low, x_high): g ∈ [0, 1] of the base's measured constraint error, ‖x̄‖, where x
+  is the constraint coordinate the base's model computes from the measured state (the
+  observation's ``x``) and x̄ its low-pass with time constant :data:`GATE_TIME`, zero at reset:
+  g = 0 for ‖x̄‖ ≤ x_low, 1 for ‖x̄‖ ≥ x_high, linear between. A base on its own model's
+  submanifold holds x → 0 (ElasticArm's nominal plant: 6e-7 after 5 s; ‖x̄‖ below 1.1e-3 from
+  2 s on with the observation noise of ``obs-noise``, the gate shut from 0.9 s on without it),
+  while a plant its model lacks leaves a steady offset its constraint
+  loop cannot remove (1.5 kg at the last link's tip: 0.037; the last link's centre of mass 3 cm
+  off or springs 10 % softer: 0.021), which the filter passes and the transient of a start does
+  not hold open. The thresholds are in the units of the plant's constraint coordinates.
+
+Nothing here reads the plant: x is the base model's, the rule acts on the observation (the
+observation contract of :mod:`baselines.residual`). The observation gains the gate (``gate``,
+one entry) and the rule's action (``rule_action``): what the agent's next action is weighed
+by and against. The rule and the filter are state of the environment: :meth:`state_dict` and
+``reset(options={"supervision_state": ...})`` save and restore them (the return maps of
+:mod:`eval.floquet`).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from baselines.rules import RULES, ResidualRule
+from lc_envs.validation import as_scalar
+
+if TYPE_CHECKING:
+    from baselines.residual import ResidualEnv
+
+__all__ = ["GATE_TIME", "Supervision", "check_gate"]
+
+#: the time constant [s] of the low-pass of the base's constraint error the gate reads: longer than
+#: a start's transient off the submanifold (about 0.3 s on ElasticArm), shorter than the settling
+#: the final window waits for
+GATE_TIME = 0.5
+
+
+def check_gate(gate: Any) -> tuple[float, float] | None:
+    """``gate`` as (x_low, x_high) with 0 ≤ x_low < x_high, or ValueError naming the range."""
+    if gate is None:
+        return None
+    if not isinstance(gate, (list, tuple)) or len(gate) != 2:
+        raise ValueError(f"gate must be [x_low, x_high] (the base's constraint error where the residual starts "
+                         f"and is fully on), got {gate!r}")
+    low = as_scalar(gate[0], "gate x_low", low=0.0)
+    high = as_scalar(gate[1], "gate x_high", low=low, low_inclusive=False)
+    return low, high
+
+
+class Supervision:
+    """The rule beside the agent and the gate on its action (module docstring).
+
+    Args:
+        env: the residual environment, with its observation slices set (the rule reads them).
+        rule: a rule name of :data:`~baselines.rules.RULES` for the environment's mode, or None.
+        gate: (x_low, x_high), or None (g ≡ 1).
+    """
+
+    def __init__(self, env: ResidualEnv, rule: str | None, gate: Any):
+        self.gate_bounds = check_gate(gate)
+        if rule is not None and (not isinstance(rule, str) or rule not in RULES):
+            raise ValueError(f"rule must be one of {tuple(RULES)} or None, got {rule!r}")
+        self.rule: ResidualRule | None = None if rule is None else RULES[rule](env)
+        self._size = env.action_space.shape[0]
+        self._x_slice = env.obs_slices["x"]
+        self._alpha = -math.expm1(-env.dt / GATE_TIME)  # the filter's gain per agent step
+        # the agent's period in control ticks, which the rule's gains are for: where the caller
+        # steps the environment tick by tick (eval.floquet holds the action), the rule and the
+        # gate still move once per agent period
+        self._period_ticks = env.action_repeat
+        self._ticks = 0
+        self.x_bar = np.zeros(self._x_slice.stop - self._x_slice.start)
+        self.gate = 1.0
+        self.rule_action = np.zeros(self._size)
+
+    def feature_sizes(self) -> list[tuple[str, int]]:
+        """Names and sizes of the entries appended to the observation."""
+        sizes = [("gate", 1)] if self.gate_bounds is not None else []
+        return sizes + ([("rule_action", self._size)] if self.rule is not None else [])
+
+    def reset(self, features: np.ndarray) -> np.ndarray:
+        """Start an episode at the observation ``features`` (the residual environment's, without these
+        entries); returns the entries."""
+        self.x_bar[:] = 0.0
+        if self.rule is not None:
+            self.rule.reset(features)
+        self._ticks = self._period_ticks
+        return self.observe(features, 0)
+
+    def observe(self, features: np.ndarray, ticks: int) -> np.ndarray:
+        """Take in the observation ``ticks`` control ticks after the last: once an agent period has
+        passed, update the filter and the gate and ask the rule for its next action; returns the
+        entries appended to the observation."""
+        self._ticks += ticks
+        if self._ticks < self._period_ticks:
+            return self.entries()
+        self._ticks = 0
+        if self.gate_bounds is not None:
+            self.x_bar += self._alpha * (features[self._x_slice] - self.x_bar)
+            low, high = self.gate_bounds
+            self.gate = min(max((float(np.linalg.norm(self.x_bar)) - low) / (high - low), 0.0), 1.0)
+        if self.rule is not None:
+            self.rule_action = np.asarray(self.rule.act(features), dtype=np.float64)
+        return self.entries()
+
+    def entries(self) -> np.ndarray:
+        """The entries appended to the observation, in :meth:`feature_sizes` order."""
+        parts = [[self.gate]] if self.gate_bounds is not None else []
+        return np.concatenate(parts + ([self.rule_action] if self.rule is not None else []))
+
+    def action(self, agent_action: np.ndarray) -> np.ndarray:
+        """The action the mode applies: (1 − g) a_rule + g a_agent (a_agent without a rule)."""
+        if self.rule is None:
+            return self.gate * agent_action
+        return (1.0 - self.gate) * self.rule_action + self.gate * agent_action
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """A copy of the filter, the gate, the rule's next action, the ticks since they moved and
+        the rule's state."""
+        state = {"x_bar": self.x_bar.copy(), "gate": np.array(self.gate), "rule_action": self.rule_action.copy(),
+                 "ticks": np.array(self._ticks)}
+        if self.rule is not None:
+            state.update({f"rule.{k}": np.array(v, copy=True) for k, v in self.rule.state_dict().items()})
+        return state
+
+    def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
+        """Restore a :meth:`state_dict`."""
+        self.x_bar[:] = state["x_bar"]
+        self.gate = float(state["gate"])
+        self.rule_action = np.array(state["rule_action"], dtype=np.float64)
+        self._ticks = int(state["ticks"])
+        if self.rule is not None:
+            self.rule.load_state_dict({k[5:]: v for k, v in state.items() if k.startswith("rule.")})
