@@ -16,13 +16,20 @@ that cost:
 - ``gate`` = (x_low, x_high): g ∈ [0, 1] of the base's measured constraint error, ‖x̄‖, where x
   is the constraint coordinate the base's model computes from the measured state (the
   observation's ``x``) and x̄ its low-pass with time constant :data:`GATE_TIME`, zero at reset:
-  g = 0 for ‖x̄‖ ≤ x_low, 1 for ‖x̄‖ ≥ x_high, linear between. A base on its own model's
+  g = 0 for ‖x̄‖ ≤ x_low, 1 for ‖x̄‖ ≥ x_high, linear between, and g = 0 for the first
+  :data:`GATE_ARMING_TIME` after a reset. A base on its own model's
   submanifold holds x → 0 (ElasticArm's nominal plant: 6e-7 after 5 s; ‖x̄‖ below 1.1e-3 from
   2 s on with the observation noise of ``obs-noise``, the gate shut from 0.9 s on without it),
   while a plant its model lacks leaves a steady offset its constraint
   loop cannot remove (1.5 kg at the last link's tip: 0.037; the last link's centre of mass 3 cm
-  off or springs 10 % softer: 0.021), which the filter passes and the transient of a start does
-  not hold open. The thresholds are in the units of the plant's constraint coordinates.
+  off or springs 10 % softer: 0.021), which the filter passes. The start's transient is no
+  such offset, and the gate is not armed during it: x from a random start near the submanifold
+  is up to 0.1 and its low-pass up to 0.02, as large as the springs' offset, and a policy trained
+  on the tool, let act there, held the nominal arm off its submanifold for the whole episode
+  (0.09–0.34 J where the rule is at 1e-5). Armed after it, the gate stays shut on the nominal
+  plant from every start we ran (‖x̄‖ below 0.002 at 1.5 s). What it does not cover: a disturbance
+  of the nominal arm that keeps x̄ above x_low for a while (a push) lets the agent act there too.
+  The thresholds are in the units of the plant's constraint coordinates.
 
 Nothing here reads the plant: x is the base model's, the rule acts on the observation (the
 observation contract of :mod:`baselines.residual`). The observation gains the gate (``gate``,
@@ -45,12 +52,15 @@ from lc_envs.validation import as_scalar
 if TYPE_CHECKING:
     from baselines.residual import ResidualEnv
 
-__all__ = ["GATE_TIME", "Supervision", "check_gate"]
+__all__ = ["GATE_ARMING_TIME", "GATE_TIME", "Supervision", "check_gate"]
 
 #: the time constant [s] of the low-pass of the base's constraint error the gate reads: longer than
-#: a start's transient off the submanifold (about 0.3 s on ElasticArm), shorter than the settling
-#: the final window waits for
+#: a start's transient off the submanifold (about 0.3 s on ElasticArm), so that noise and the
+#: transient's peak are averaged, short against the 8 s before the metrics' final window
 GATE_TIME = 0.5
+#: the time [s] after a reset before the gate may open: the start's transient has passed (x below
+#: 2.5e-3 by 1 s on ElasticArm) and its low-pass has decayed below the thresholds
+GATE_ARMING_TIME = 1.5
 
 
 def check_gate(gate: Any) -> tuple[float, float] | None:
@@ -87,6 +97,8 @@ class Supervision:
         # gate still move once per agent period
         self._period_ticks = env.action_repeat
         self._ticks = 0
+        self._dt = env.dt
+        self.age = 0.0  # [s] since the reset, in agent periods
         self.x_bar = np.zeros(self._x_slice.stop - self._x_slice.start)
         self.gate = 1.0
         self.rule_action = np.zeros(self._size)
@@ -100,6 +112,7 @@ class Supervision:
         """Start an episode at the observation ``features`` (the residual environment's, without these
         entries); returns the entries."""
         self.x_bar[:] = 0.0
+        self.age = -self._dt  # the update at the reset's observation brings it to 0
         if self.rule is not None:
             self.rule.reset(features)
         self._ticks = self._period_ticks
@@ -113,10 +126,12 @@ class Supervision:
         if self._ticks < self._period_ticks:
             return self.entries()
         self._ticks = 0
+        self.age += self._dt
         if self.gate_bounds is not None:
             self.x_bar += self._alpha * (features[self._x_slice] - self.x_bar)
             low, high = self.gate_bounds
-            self.gate = min(max((float(np.linalg.norm(self.x_bar)) - low) / (high - low), 0.0), 1.0)
+            opened = min(max((float(np.linalg.norm(self.x_bar)) - low) / (high - low), 0.0), 1.0)
+            self.gate = opened if self.age >= GATE_ARMING_TIME - 1e-9 else 0.0
         if self.rule is not None:
             self.rule_action = np.asarray(self.rule.act(features), dtype=np.float64)
         return self.entries()
@@ -133,10 +148,10 @@ class Supervision:
         return (1.0 - self.gate) * self.rule_action + self.gate * agent_action
 
     def state_dict(self) -> dict[str, np.ndarray]:
-        """A copy of the filter, the gate, the rule's next action, the ticks since they moved and
-        the rule's state."""
+        """A copy of the filter, the gate, the rule's next action, the ticks since they moved, the
+        time since the reset and the rule's state."""
         state = {"x_bar": self.x_bar.copy(), "gate": np.array(self.gate), "rule_action": self.rule_action.copy(),
-                 "ticks": np.array(self._ticks)}
+                 "ticks": np.array(self._ticks), "age": np.array(self.age)}
         if self.rule is not None:
             state.update({f"rule.{k}": np.array(v, copy=True) for k, v in self.rule.state_dict().items()})
         return state
@@ -147,5 +162,6 @@ class Supervision:
         self.gate = float(state["gate"])
         self.rule_action = np.array(state["rule_action"], dtype=np.float64)
         self._ticks = int(state["ticks"])
+        self.age = float(state["age"])
         if self.rule is not None:
             self.rule.load_state_dict({k[5:]: v for k, v in state.items() if k.startswith("rule.")})

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import lc_envs  # noqa: F401
+from baselines import supervision
 from baselines.conditions import get_condition
 from baselines.rules import RULES
 
@@ -25,8 +26,8 @@ def _random_actions(env: gym.Env, n: int, seed: int = 7) -> np.ndarray:
 @pytest.mark.parametrize(("gate", "same"), [([10.0, 20.0], True), ([0.0, 1e-9], False)])
 def test_a_closed_gate_is_the_rule_bit_for_bit(gate, same):
     """A gate that never opens (x_low above any constraint error) leaves the rule alone, whatever the
-    agent does: the plant moves as under the rule as a policy; one that is always open (the wrong
-    check) lets the agent's random actions through."""
+    agent does: the plant moves as under the rule as a policy; one that is always open once armed
+    (the wrong check) lets the agent's random actions through from then on."""
     supervised = gym.make(RID, **_KWARGS, rule=_RULE, gate=gate)
     plain = gym.make(RID, **_KWARGS)
     rule = RULES[_RULE](plain)
@@ -35,11 +36,13 @@ def test_a_closed_gate_is_the_rule_bit_for_bit(gate, same):
     obs_p, _ = plain.reset(seed=3)
     rule.reset(obs_p)
     equal = [np.array_equal(obs_s[:n], obs_p)]
-    for action in _random_actions(supervised, 150):
+    for action in _random_actions(supervised, 250):
         obs_s, *_ = supervised.step(action)
         obs_p, *_ = plain.step(rule.act(obs_p))
         equal.append(np.array_equal(obs_s[:n], obs_p))
-    assert all(equal) if same else not all(equal[1:])
+    armed = round(supervision.GATE_ARMING_TIME / 0.01)  # agent steps of 10 ms
+    assert all(equal[:armed + 1])
+    assert all(equal) if same else not any(equal[armed + 2:])
     assert supervised.observation_space.shape[0] == n + 1 + supervised.action_space.shape[0]
 
 
@@ -59,16 +62,20 @@ def _gate_trace(condition: str) -> np.ndarray:
     return np.array(gates)
 
 
-def test_the_gate_opens_where_the_base_misses_its_submanifold_and_only_there():
-    """elastic-lc's constraint error, filtered, leaves the gate shut on the nominal plant from 2 s on
-    (the start's transient opens it for a while), with observation noise too, and open from 1 s on
-    under a payload its model lacks (x about 0.037)."""
+@pytest.mark.parametrize("arming", [supervision.GATE_ARMING_TIME, 0.0])
+def test_the_gate_opens_where_the_base_misses_its_submanifold_and_only_there(arming, monkeypatch):
+    """elastic-lc's filtered constraint error leaves the armed gate shut on the nominal plant for the
+    whole episode, with observation noise too, and open from the arming on under a payload its
+    model lacks (x about 0.037). A gate armed at once (the wrong one) opens in the start's
+    transient on the nominal plant."""
+    monkeypatch.setattr(supervision, "GATE_ARMING_TIME", arming)
     nominal, noisy, payload = (_gate_trace(c) for c in ("nominal", "obs-noise", "payload-1.5kg"))
-    steps_per_second = 100  # the residual id's agent period is 10 ms
-    assert nominal[:steps_per_second].max() > 0.5  # the transient: the check can see an open gate
-    assert nominal[2 * steps_per_second:].max() == 0.0
-    assert noisy[2 * steps_per_second:].max() == 0.0
-    assert payload[steps_per_second:].min() == 1.0
+    armed = round(supervision.GATE_ARMING_TIME / 0.01)  # the residual id's agent period is 10 ms
+    if arming == 0.0:
+        assert nominal.max() > 0.5
+        return
+    assert nominal.max() == 0.0 and noisy.max() == 0.0
+    assert payload[:armed].max() == 0.0 and payload[armed:].min() == 1.0
 
 
 def test_the_rule_and_the_gate_round_trip_through_reset_options():
