@@ -26,8 +26,8 @@ that cost:
   such offset, and the gate is not armed during it: x from a random start near the submanifold
   is up to 0.1 and its low-pass up to 0.02, as large as the springs' offset, and a policy trained
   on the tool, let act there, held the nominal arm off its submanifold for the whole episode
-  (0.09–0.34 J where the rule is at 1e-5). Armed after it, the gate stays shut on the nominal
-  plant from every start we ran (‖x̄‖ below 0.002 at 1.5 s). What it does not cover: a disturbance
+  (0.11–0.35 J where the rule is at 1e-5). Armed after it, the gate stays shut on the nominal
+  plant on every start we ran (‖x̄‖ at most 1.6e-3 at 1.5 s). What it does not cover: a disturbance
   of the nominal arm that keeps x̄ above x_low for a while (a push) lets the agent act there too.
   The thresholds are in the units of the plant's constraint coordinates.
 

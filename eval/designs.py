@@ -14,16 +14,18 @@ contract of :mod:`baselines.residual`); docs/designs.md has the evidence for the
   from the link-side energy balance, and with them (``identify_drive``, on by default with the
   adaptation) the springs' K and the motors' B from the motors' momentum balance
   (:mod:`baselines.drive_identification`), the errors the link-side balance cannot see.
-- elastic-lc + link_target-integral + residual, mode ``link_target`` (seeds 0–2 each): trained
-  on the plant of ``payload-1.5kg+delay+noise`` or of ``stiffness-10%+delay+noise``, where the
-  adaptation cannot resolve the payload's lever or the springs' stiffness from a noisy balance
-  behind the delay. A link torque of up to ±12 N m (the payload's gravity torque reaches 11 N m
-  over the motion) and a shift of the energy target, weighed against the rule of the mode by a
-  gate on the base's filtered constraint error (:mod:`baselines.supervision`): where elastic-lc
-  holds its model's submanifold (the nominal plant) the design is the rule, where the plant
-  leaves it off (2–4 cm) the agent acts. A residual on the adapting base under the model-side
-  errors (:data:`ELASTIC_RESIDUAL_TRIED`) was worse than the base at every periodic evaluation:
-  there the adaptation leaves errors at the level of the exact model (docs/designs.md).
+- elastic-lc + link_target-integral + residual, mode ``link_target`` (seeds 0–2): trained on
+  the plant of ``payload-1.5kg+delay+noise``, where the adaptation cannot resolve the payload's
+  lever from a noisy balance behind the delay. A link torque of up to ±12 N m (the payload's
+  gravity torque reaches 11 N m over the motion) and a shift of the energy target, weighed
+  against the rule of the mode by a gate on the base's filtered constraint error
+  (:mod:`baselines.supervision`): where elastic-lc holds its model's submanifold (the nominal
+  plant) the design is the rule, where the plant leaves it off (3.7 cm) the agent acts; the
+  gate is armed 1.5 s after a reset, past the start's transient. The same design under softer
+  springs behind the delay and noise (:data:`ELASTIC_STIFFNESS_TRIED`) was worse than its base.
+  A residual on the adapting base under the model-side errors (:data:`ELASTIC_RESIDUAL_TRIED`)
+  was worse than the base at every periodic evaluation: there the adaptation leaves errors at
+  the level of the exact model (docs/designs.md).
 - friction-lc+adaptation + residual, mode ``push_target``, payload (seeds 0–2): trained on the
   plant of ``payload-0.5kg``, where the adaptation's bounded candidate stalls the arm.
 - friction-lc+adaptation + residual, mode ``push``: the base corrects its own model; what no
@@ -57,8 +59,8 @@ from typing import Any
 from lc_envs.plants import ARM, ELASTIC_ARM, ELASTIC_JOINT_ARM, FRICTION_ARM
 from lc_envs.registration import residual_id
 
-__all__ = ["ANALYTIC_DESIGNS", "ELASTIC_RESIDUAL_TRIED", "LEARNED_DESIGNS", "POLICIES", "POLICY_DIR", "RULE_DESIGNS",
-           "SEEDS", "PolicySpec"]
+__all__ = ["ANALYTIC_DESIGNS", "ELASTIC_RESIDUAL_TRIED", "ELASTIC_STIFFNESS_TRIED", "LEARNED_DESIGNS", "POLICIES",
+           "POLICY_DIR", "RULE_DESIGNS", "SEEDS", "PolicySpec"]
 
 #: the shipped policies (package data: there in a source checkout and in an installed wheel alike)
 POLICY_DIR = Path(__file__).resolve().parent / "policies"
@@ -143,12 +145,15 @@ _ELASTIC_PAYLOAD_RESIDUAL = {"base": "elastic-lc", "mode": "link_target", "scale
 #: constraint error (baselines.supervision): the rule alone where elastic-lc holds its model's
 #: submanifold (the nominal plant, x -> 6e-7), the agent alone where the tool leaves it 3.7 cm off
 _ELASTIC_SUPERVISED_RESIDUAL = {**_ELASTIC_PAYLOAD_RESIDUAL, "rule": "link_target-integral", "gate": [0.005, 0.01]}
+#: tried and not shipped (docs/designs.md): the same design trained under softer springs behind
+#: the delay and noise (stiffness-10%+delay+noise, seed 0), where every analytic design stays 9-10 %
+#: of H_d off; its periodic evaluations were 0.18-9.5 J, where the base alone is at 0.09 J
+ELASTIC_STIFFNESS_TRIED = (_ELASTIC_SUPERVISED_RESIDUAL, "stiffness-10%+delay+noise")
 #: where the payload residuals run: the plant they are trained on and the nominal plant (the tool
 #: taken off); on FrictionArm the payload with delay and noise besides. ElasticArm's payload alone
 #: is left out: there the adaptation ends at the exact model's precision (5e-5 J), which a policy
 #: trained behind a delay cannot approach, and designs-elastic has no time for it within 20 minutes
 _ELASTIC_PAYLOAD_CONDITIONS = ("nominal", "payload-1.5kg+delay+noise")
-_ELASTIC_STIFFNESS_CONDITIONS = ("nominal", "stiffness-10%+delay+noise")
 #: the rule of the elastic residuals' mode on their base, wherever one of them runs
 _ELASTIC_RULE_CONDITIONS = ("nominal", "payload-1.5kg+delay+noise", "stiffness-10%+delay+noise")
 _FRICTION_PAYLOAD_CONDITIONS = ("nominal", "payload-0.5kg", "payload-0.5kg+delay+noise")
@@ -176,15 +181,6 @@ POLICIES: dict[str, PolicySpec] = {
                                                                  hyperparams={**_TD3, "eval_episodes": 8,
                                                                               "select": "mean_reward"},
                                                                  condition="payload-1.5kg+delay+noise")
-       for seed in SEEDS},
-    # the same design trained under softer springs behind the delay and noise, where the drive's
-    # identification does not resolve K and every analytic design stays 9-10 % of H_d off
-    **{f"elastic-lc-rule-residual-stiffness-dn-s{seed}": PolicySpec(residual_id(ELASTIC_ARM),
-                                                                   _ELASTIC_SUPERVISED_RESIDUAL, _TIMESTEPS, seed=seed,
-                                                                   algo="td3",
-                                                                   hyperparams={**_TD3, "eval_episodes": 8,
-                                                                                "select": "mean_reward"},
-                                                                   condition="stiffness-10%+delay+noise")
        for seed in SEEDS},
 }
 
@@ -226,9 +222,7 @@ ANALYTIC_DESIGNS: dict[str, tuple[tuple[str, str, dict[str, Any]], ...]] = {
 #: (:data:`eval.design_tables.SEED_SUFFIX`), whose tables add their mean
 LEARNED_DESIGNS: dict[str, tuple[tuple[str, str, tuple[str, ...] | None], ...]] = {
     ELASTIC_ARM: tuple((f"elastic-lc+link_target-integral+residual-payload-dn-s{seed}",
-                        f"elastic-lc-rule-residual-payload-dn-s{seed}", _ELASTIC_PAYLOAD_CONDITIONS) for seed in SEEDS)
-    + tuple((f"elastic-lc+link_target-integral+residual-stiffness-dn-s{seed}",
-             f"elastic-lc-rule-residual-stiffness-dn-s{seed}", _ELASTIC_STIFFNESS_CONDITIONS) for seed in SEEDS),
+                        f"elastic-lc-rule-residual-payload-dn-s{seed}", _ELASTIC_PAYLOAD_CONDITIONS) for seed in SEEDS),
     FRICTION_ARM: (("friction-lc+adaptation+residual", "friction-lc-residual", None),
                    ("rigid-lc+residual", "rigid-lc-residual", None),
                    # trained on the payload's plant: there, with delay and noise besides, and with
