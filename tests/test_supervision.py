@@ -116,3 +116,22 @@ def test_the_rule_and_the_gate_round_trip_through_reset_options():
 def test_bad_rule_or_gate_names_the_fault(kwargs, match):
     with pytest.raises(ValueError, match=match):
         gym.make(RID, **{**_KWARGS, **kwargs})
+
+
+def test_stepped_tick_by_tick_the_rule_and_the_gate_still_move_once_per_agent_period():
+    """eval.floquet steps a residual environment one control tick at a time (action_repeat set to 1)
+    and holds the agent's action: the plant, the rule and the gate must move as with the action
+    held by the environment itself."""
+    payload = {"mass": 1.5, "offset": [0, 0, 0.2]}
+    held = gym.make(RID, **_KWARGS, rule=_RULE, gate=[0.005, 0.01], payload=payload, max_episode_steps=-1)
+    ticked = gym.make(RID, **_KWARGS, rule=_RULE, gate=[0.005, 0.01], payload=payload, max_episode_steps=-1)
+    repeat = held.unwrapped.action_repeat
+    ticked.unwrapped.action_repeat = 1
+    held.reset(seed=9)
+    ticked.reset(seed=9)
+    for action in _random_actions(held, 200):
+        obs_held, *_ = held.step(action)
+        for _ in range(repeat):
+            obs_ticked, *_ = ticked.step(action)
+        np.testing.assert_allclose(obs_ticked, obs_held, rtol=1e-12, atol=1e-12)
+    assert obs_held[held.unwrapped.obs_slices["gate"]][0] == 1.0  # the check saw the gate open
