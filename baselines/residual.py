@@ -27,10 +27,10 @@ ways of :mod:`baselines.residual_modes` (``.mode``). It is a ``gym.Env`` of its 
   controller's model knows: a payload, spring or motor errors, friction; the base is rebuilt
   on the new plant, from the plant's description as ever). A base that fails (no constrained minimum, non-finite torques) ends
   the episode with ``truncated=True`` and the reason in ``info``.
-- ``rule`` and ``gate`` (:mod:`baselines.supervision`): the agent's action is added to a
-  hand-written rule's of the mode and scaled by a gate that opens only where the base's model
-  measures a steady constraint error, so that the design is the rule wherever the base holds
-  its model's submanifold.
+- ``rule`` and ``gate`` (:mod:`baselines.supervision`): the action applied is the blend
+  (1 − g) a_rule + g a_agent of a hand-written rule of the mode and the agent's, with a gate g
+  that opens only where the base's model measures a steady constraint error, so that the
+  design is the rule wherever the base holds its model's submanifold.
 
 **The observation contract.** What the agent observes is the measured plant state (with the
 plant's noise and delay), H_d, and what the base, the features and the mode compute from it

@@ -153,7 +153,7 @@ def _designs(name: str, env_id: str, robot: str | None = None, floquet: bool = T
     cases = []
     for condition in conditions_for(env_id):
         # the return maps on the nominal plant only: under every condition they would double
-        # designs-elastic's time (about 25 s a case, 86 cases), and the comparison is the errors
+        # designs-elastic's time (about 25 s a case, 93 cases), and the comparison is the errors
         nominal = condition.name == "nominal"
         for design, controller, options in ANALYTIC_DESIGNS[env_id]:
             cases.append(Case(f"{design}@{condition.name}", env_id, controller,
