@@ -39,6 +39,8 @@ proportion, or where the error is not in the links at all:
 - ``link-friction`` (ElasticArm): viscous and Coulomb friction on the link joints
   (0.2 N m s/rad, 0.2 N m), which Paper E's model E(3) does not have;
 - ``payload-...+delay+noise``: the payload together with ``delay-3`` and ``obs-noise``;
+  ``payload-0.75kg+delay+noise`` (ElasticArm): half the tool of ``payload-1.5kg``, at the same
+  place, with both;
   ``stiffness-10%+delay+noise`` (ElasticArm): the softer springs with both, where the drive's
   identification no longer resolves K.
 
@@ -97,17 +99,21 @@ _DELAY_NOISE = {"action_delay": 3, "obs_noise": 0.002}
 
 def _plant_side() -> tuple[Condition, ...]:
     """The plant-side conditions (module docstring), each with its payload-and-sensing combination."""
+    # (name, description, payload, whether the payload alone is a condition too)
     payloads = (
         ("payload-0.5kg", "plant: a 0.5 kg tool 10 cm beyond the hand's centre of mass, unknown to the controllers",
-         {"mass": 0.5, "offset": [0.0, 0.0, -0.1]}),
+         {"mass": 0.5, "offset": [0.0, 0.0, -0.1]}, True),
         ("payload-1.5kg", "plant: 1.5 kg at the last link's tip (its mass + 30 %), unknown to the controllers",
-         {"mass": 1.5, "offset": [0.0, 0.0, 0.2]}),
+         {"mass": 1.5, "offset": [0.0, 0.0, 0.2]}, True),
+        ("payload-0.75kg", "plant: 0.75 kg at the last link's tip (its mass + 15 %), unknown to the controllers",
+         {"mass": 0.75, "offset": [0.0, 0.0, 0.2]}, False),
         ("payload-50%", "plant: half the last link's mass 5 cm from its centre of mass, unknown to the controllers",
-         {"mass_ratio": 0.5, "offset": [0.0, 0.0, 0.05]}),
+         {"mass_ratio": 0.5, "offset": [0.0, 0.0, 0.05]}, True),
     )
     out = []
-    for name, description, payload in payloads:
-        out.append(Condition(name, description, env_kwargs={"payload": payload}))
+    for name, description, payload, alone in payloads:
+        if alone:
+            out.append(Condition(name, description, env_kwargs={"payload": payload}))
         out.append(Condition(f"{name}+delay+noise", f"{description}; with delay-3 and obs-noise",
                              env_kwargs={"payload": payload, **_DELAY_NOISE}))
     return (

@@ -11,7 +11,8 @@ periodic evaluation, on seeds never used by the scenarios: its ``best_model.zip`
 normalization statistics saved with it) and the learning curve ``evaluations.jsonl``. The
 wall time of each training goes to ``OUT/<name>/training.json``, the learning curves of all
 of them to ``OUT/learning_curves.png``.
-Then ``lc-eval --scenario designs-elastic`` and ``--scenario designs-friction`` evaluate them.
+Then ``lc-eval --scenario designs-elastic`` and ``--scenario designs-friction`` evaluate them
+(``designs-elastic-model`` and ``designs-robots`` run no learned design).
 """
 
 from __future__ import annotations
@@ -37,9 +38,10 @@ KEEP = {"config.json": "config.json", "best_model.zip": "model.zip", "best_vecno
 
 def _command(spec: PolicySpec, out: Path, hyperparams: Path) -> list[str]:
     condition = [] if spec.condition is None else ["--condition", spec.condition]
+    env_kwargs = {**spec.env_kwargs, **spec.training_plant}
     return [sys.executable, "-m", "train.cli", "--env", spec.env_id, "--algo", spec.algo,
             "--timesteps", str(spec.timesteps), "--seed", str(spec.seed), "--out", str(out),
-            "--env-kwargs", json.dumps(spec.env_kwargs), "--hyperparams", str(hyperparams), "--quiet", *condition]
+            "--env-kwargs", json.dumps(env_kwargs), "--hyperparams", str(hyperparams), "--quiet", *condition]
 
 
 def _finish(name: str, run: Path, out: Path, seconds: float) -> None:

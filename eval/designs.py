@@ -1,4 +1,4 @@
-"""The designs compared in ``designs-elastic`` and ``designs-friction``, and the trained
+"""The designs compared in the ``designs-*`` scenarios, and the trained
 policies they use.
 
 A design is an analytic controller with its options (``<controller>+adaptation``: with its
@@ -14,14 +14,16 @@ contract of :mod:`baselines.residual`); docs/designs.md has the evidence for the
   from the link-side energy balance, and with them (``identify_drive``, on by default with the
   adaptation) the springs' K and the motors' B from the motors' momentum balance
   (:mod:`baselines.drive_identification`), the errors the link-side balance cannot see.
-- elastic-lc + link_target-integral + residual, mode ``link_target`` (seeds 0–2): trained on
-  the plant of ``payload-1.5kg+delay+noise``, where the adaptation cannot resolve the payload's
-  lever from a noisy balance behind the delay. A link torque of up to ±12 N m (the payload's
-  gravity torque reaches 11 N m over the motion) and a shift of the energy target, weighed
-  against the rule of the mode by a gate on the base's filtered constraint error
+- elastic-lc + link_target-integral + residual, mode ``link_target`` (seeds 0–2): trained on a
+  family of tools behind the delay and noise of ``payload-1.5kg+delay+noise`` (0.25–2 kg at
+  10–20 cm along the last link, one drawn at every reset), where the adaptation cannot resolve
+  a payload's lever from a noisy balance behind the delay. A link torque of up to ±12 N m (the
+  1.5 kg tool's gravity torque reaches 11 N m over the motion) and a shift of the energy
+  target, weighed against the rule of the mode by a gate on the base's filtered constraint error
   (:mod:`baselines.supervision`): where elastic-lc holds its model's submanifold (the nominal
   plant) the design is the rule, where the plant leaves it off (3.7 cm) the agent acts; the
-  gate is armed 1.5 s after a reset, past the start's transient. The same design under softer
+  gate is armed 1.5 s after a reset, past the start's transient. The same design trained on
+  one tool (1.5 kg) lost to its base with half of it on one seed of three. The same design under softer
   springs behind the delay and noise (:data:`ELASTIC_STIFFNESS_TRIED`) was worse than its base.
   A residual on the adapting base under the model-side errors (:data:`ELASTIC_RESIDUAL_TRIED`)
   was worse than the base at every periodic evaluation: there the adaptation leaves errors at
@@ -83,6 +85,11 @@ class PolicySpec:
             None: the nominal plant). A plant-side condition is the robot as it is, a tool
             mounted, which the controllers' models do not have; the reward (the plant's exact
             energy, never observed) is what carries that plant into the policy.
+        training_plant: plant keywords of its training beyond the condition: the sensing it is
+            trained behind (``action_delay``, ``obs_noise``) and a ``plant_randomization`` over a
+            family of plants. They are not part of the design: the scenarios run it on the plant of
+            each of their conditions, the nominal plant included. With a condition, they must not
+            fix what it fixes (lc-train applies the condition after them and drops a randomization).
     """
 
     env_id: str
@@ -92,6 +99,7 @@ class PolicySpec:
     algo: str = "sac"
     hyperparams: dict[str, Any] = field(default_factory=dict)
     condition: str | None = None
+    training_plant: dict[str, Any] = field(default_factory=dict)
 
     @property
     def base(self) -> str:
@@ -99,12 +107,14 @@ class PolicySpec:
 
     @property
     def trained_env_kwargs(self) -> dict[str, Any]:
-        """The keywords of the environment it is trained on: ``env_kwargs`` under its condition."""
+        """The keywords of the environment it is trained on: ``env_kwargs`` with ``training_plant``,
+        under its condition."""
+        kwargs = {**self.env_kwargs, **self.training_plant}
         if self.condition is None:
-            return self.env_kwargs
+            return kwargs
         from baselines.conditions import get_condition
 
-        return get_condition(self.condition).residual_env_kwargs(self.env_kwargs)
+        return get_condition(self.condition).residual_env_kwargs(kwargs)
 
 
 #: TD3 with small networks (the shipped files stay small), observation normalization, Gaussian
@@ -149,13 +159,22 @@ _ELASTIC_SUPERVISED_RESIDUAL = {**_ELASTIC_PAYLOAD_RESIDUAL, "rule": "link_targe
 #: the delay and noise (stiffness-10%+delay+noise, seed 0), where every analytic design stays 9-10 %
 #: of H_d off; its periodic evaluations were 0.18-9.5 J, where the base alone is at 0.09 J
 ELASTIC_STIFFNESS_TRIED = (_ELASTIC_SUPERVISED_RESIDUAL, "stiffness-10%+delay+noise")
-#: where the payload residuals run: the plant they are trained on and the nominal plant (the tool
-#: taken off); on FrictionArm the payload with delay and noise besides. ElasticArm's payload alone
-#: is left out: there the adaptation ends at the exact model's precision (5e-5 J), which a policy
-#: trained behind a delay cannot approach, and designs-elastic has no time for it within 20 minutes
-_ELASTIC_PAYLOAD_CONDITIONS = ("nominal", "payload-1.5kg+delay+noise")
+#: the tools ElasticArm's payload residuals are trained on, one drawn at every reset: 0.25-2 kg
+#: on the last link's axis, 10-20 cm from its joint (the tip), behind the delay and noise of
+#: payload-1.5kg+delay+noise. One policy per tool (trained on payload-1.5kg+delay+noise alone)
+#: won there and lost to its base with half the tool on one seed of three (0.78 J against 0.54,
+#: docs/designs.md): a robot's tool is not known to the kilogram
+_ELASTIC_PAYLOAD_FAMILY = {"action_delay": 3, "obs_noise": 0.002,
+                           "plant_randomization": {"payload_mass": [0.25, 2.0],
+                                                   "payload_offset": [[0.0, 0.0, 0.1], [0.0, 0.0, 0.2]]}}
+#: where the payload residuals run: the nominal plant (the tool taken off) and tools they are
+#: trained on (ElasticArm: two of the family, with the delay and noise; FrictionArm: its tool, and
+#: with delay and noise besides). ElasticArm's payload alone is left out: there the adaptation
+#: ends at the exact model's precision (5e-5 J), which a policy trained behind a delay cannot
+#: approach, and designs-elastic has no time for it within 20 minutes
+_ELASTIC_PAYLOAD_CONDITIONS = ("nominal", "payload-1.5kg+delay+noise", "payload-0.75kg+delay+noise")
 #: the rule of the elastic residuals' mode on their base, wherever one of them runs
-_ELASTIC_RULE_CONDITIONS = ("nominal", "payload-1.5kg+delay+noise", "stiffness-10%+delay+noise")
+_ELASTIC_RULE_CONDITIONS = (*_ELASTIC_PAYLOAD_CONDITIONS, "stiffness-10%+delay+noise")
 _FRICTION_PAYLOAD_CONDITIONS = ("nominal", "payload-0.5kg", "payload-0.5kg+delay+noise")
 #: the training seeds of a design shipped over several (its table rows: each seed and their mean)
 SEEDS = (0, 1, 2)
@@ -174,13 +193,13 @@ POLICIES: dict[str, PolicySpec] = {
        for seed in SEEDS},
     # the best model by the evaluation's return: under the payload the link torque leaves the
     # orbit 0.1 rad off whatever the energy, and the orbit error chose checkpoints 4-41x off in
-    # energy (docs/designs.md); eight evaluation starts, for a choice less of the starts' luck
-    **{f"elastic-lc-rule-residual-payload-dn-s{seed}": PolicySpec(residual_id(ELASTIC_ARM),
-                                                                 _ELASTIC_SUPERVISED_RESIDUAL, _TIMESTEPS, seed=seed,
-                                                                 algo="td3",
-                                                                 hyperparams={**_TD3, "eval_episodes": 8,
-                                                                              "select": "mean_reward"},
-                                                                 condition="payload-1.5kg+delay+noise")
+    # energy (docs/designs.md); eight evaluation starts (eight tools), for a choice less of luck
+    **{f"elastic-lc-rule-residual-payloads-dn-s{seed}": PolicySpec(residual_id(ELASTIC_ARM),
+                                                                  _ELASTIC_SUPERVISED_RESIDUAL, _TIMESTEPS, seed=seed,
+                                                                  algo="td3",
+                                                                  hyperparams={**_TD3, "eval_episodes": 8,
+                                                                               "select": "mean_reward"},
+                                                                  training_plant=_ELASTIC_PAYLOAD_FAMILY)
        for seed in SEEDS},
 }
 
@@ -205,24 +224,34 @@ RULE_DESIGNS: dict[str, tuple[tuple[str, str, str, dict[str, Any], tuple[str, ..
                          None),),
 }
 
-#: per arm, the analytic designs: (design, controller, options)
-ANALYTIC_DESIGNS: dict[str, tuple[tuple[str, str, dict[str, Any]], ...]] = {
-    ELASTIC_ARM: (("elastic-lc", "elastic-lc", {}), ("cascaded-none", "cascaded", {"feedforward": "none"}),
-                  ("cascaded-full", "cascaded", {"feedforward": "full"}),
-                  ("elastic-lc+adaptation", "elastic-lc+adaptation", {}),
-                  ("cascaded-full+adaptation", "cascaded+adaptation", {"feedforward": "full"})),
-    FRICTION_ARM: (("friction-lc", "friction-lc", {}), ("rigid-lc", "rigid-lc", {}),
-                   ("friction-lc+adaptation", "friction-lc+adaptation", {})),
-    ARM: (("friction-lc", "friction-lc", {}), ("friction-lc+adaptation", "friction-lc+adaptation", {})),
-    ELASTIC_JOINT_ARM: (("elastic-lc", "elastic-lc", {}), ("cascaded-none", "cascaded", {"feedforward": "none"}),
-                        ("elastic-lc+adaptation", "elastic-lc+adaptation", {})),
+#: where ElasticArm's cascade without feedforward runs: the nominal plant and the sensing
+#: conditions. It misses the cycle on the nominal plant (0.66 J: Paper E's case for the
+#: feedforward) and did under every model- and plant-side condition (0.30-2.96 J, docs/designs.md);
+#: those 55 episodes would take designs-elastic past its 20 minutes
+_CASCADE_NONE_CONDITIONS = ("nominal", "delay-3", "obs-noise")
+
+#: per arm, the analytic designs: (design, controller, options, the conditions it runs under:
+#: None for every one)
+ANALYTIC_DESIGNS: dict[str, tuple[tuple[str, str, dict[str, Any], tuple[str, ...] | None], ...]] = {
+    ELASTIC_ARM: (("elastic-lc", "elastic-lc", {}, None),
+                  ("cascaded-none", "cascaded", {"feedforward": "none"}, _CASCADE_NONE_CONDITIONS),
+                  ("cascaded-full", "cascaded", {"feedforward": "full"}, None),
+                  ("elastic-lc+adaptation", "elastic-lc+adaptation", {}, None),
+                  ("cascaded-full+adaptation", "cascaded+adaptation", {"feedforward": "full"}, None)),
+    FRICTION_ARM: (("friction-lc", "friction-lc", {}, None), ("rigid-lc", "rigid-lc", {}, None),
+                   ("friction-lc+adaptation", "friction-lc+adaptation", {}, None)),
+    ARM: (("friction-lc", "friction-lc", {}, None), ("friction-lc+adaptation", "friction-lc+adaptation", {}, None)),
+    ELASTIC_JOINT_ARM: (("elastic-lc", "elastic-lc", {}, None),
+                        ("cascaded-none", "cascaded", {"feedforward": "none"}, None),
+                        ("elastic-lc+adaptation", "elastic-lc+adaptation", {}, None)),
 }
 #: per arm, the learned designs: (design, shipped policy, the conditions it runs under: None for
 #: every one); a design over several training seeds is one design per seed, ``<name>-s<seed>``
 #: (:data:`eval.design_tables.SEED_SUFFIX`), whose tables add their mean
 LEARNED_DESIGNS: dict[str, tuple[tuple[str, str, tuple[str, ...] | None], ...]] = {
-    ELASTIC_ARM: tuple((f"elastic-lc+link_target-integral+residual-payload-dn-s{seed}",
-                        f"elastic-lc-rule-residual-payload-dn-s{seed}", _ELASTIC_PAYLOAD_CONDITIONS) for seed in SEEDS),
+    ELASTIC_ARM: tuple((f"elastic-lc+link_target-integral+residual-payloads-dn-s{seed}",
+                        f"elastic-lc-rule-residual-payloads-dn-s{seed}", _ELASTIC_PAYLOAD_CONDITIONS)
+                       for seed in SEEDS),
     FRICTION_ARM: (("friction-lc+adaptation+residual", "friction-lc-residual", None),
                    ("rigid-lc+residual", "rigid-lc-residual", None),
                    # trained on the payload's plant: there, with delay and noise besides, and with

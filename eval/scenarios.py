@@ -13,6 +13,7 @@ from eval.scenarios_maps import (
     BASIN,
     DEFAULT,
     DESIGNS_ELASTIC,
+    DESIGNS_ELASTIC_MODEL,
     DESIGNS_FRICTION,
     DESIGNS_ROBOTS,
     ENVELOPE_ELASTIC_MAP,
@@ -34,7 +35,8 @@ __all__ = ["SCENARIOS", "Case", "Grid", "Scenario", "Sweep", "get_scenario"]
 SCENARIOS: dict[str, Scenario] = {s.name: s for s in (DEFAULT, ELASTIC_PAPER, CASCADE_VARIANTS, DISCRETIZATION,
                                                       FRICTION_PAPER, FRICTION_BIGPUSH, FRICTION_SWEEP, *SWEEPS,
                                                       ENVELOPE_FRICTION_MAP, ENVELOPE_ELASTIC_MAP, BASIN,
-                                                      DESIGNS_ELASTIC, DESIGNS_FRICTION, DESIGNS_ROBOTS, ROBOTS)}
+                                                      DESIGNS_ELASTIC, DESIGNS_ELASTIC_MODEL, DESIGNS_FRICTION, DESIGNS_ROBOTS,
+                                                      ROBOTS)}
 
 
 def get_scenario(name: str) -> Scenario:

@@ -6,7 +6,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from baselines.conditions import conditions_for
+from baselines.conditions import Condition, conditions_for
 from eval.case import Case, Grid, Scenario, Sweep
 from eval.designs import ANALYTIC_DESIGNS, LEARNED_DESIGNS, POLICIES, POLICY_DIR, RULE_DESIGNS
 from eval.scenarios_papers import FRICTION_H_D
@@ -148,14 +148,22 @@ def _under(designs: tuple[tuple, ...], condition: str) -> tuple[tuple, ...]:
     return tuple(d for d in designs if d[-1] is None or condition in d[-1])
 
 
-def _designs(name: str, env_id: str, robot: str | None = None, floquet: bool = True) -> Scenario:
+def _model_side(condition: Condition) -> bool:
+    """Whether a condition changes the controllers' model (and nothing else)."""
+    return bool(condition.controller_kwargs)
+
+
+def _designs(name: str, env_id: str, robot: str | None = None, floquet: bool = True,
+             which: Callable[[Condition], bool] | None = None) -> Scenario:
+    """The designs of ``env_id`` under its conditions (those ``which`` accepts, default every one)."""
     plant = {} if robot is None else {"robot": robot}
+    conditions = tuple(c for c in conditions_for(env_id) if which is None or which(c))
     cases = []
-    for condition in conditions_for(env_id):
+    for condition in conditions:
         # the return maps on the nominal plant only: under every condition they would double
-        # designs-elastic's time (about 25 s a case, 93 cases), and the comparison is the errors
-        nominal = condition.name == "nominal"
-        for design, controller, options in ANALYTIC_DESIGNS[env_id]:
+        # designs-elastic's time (about 25 s a case, 71 cases), and the comparison is the errors
+        nominal = floquet and condition.name == "nominal"
+        for design, controller, options, _ in _under(ANALYTIC_DESIGNS[env_id], condition.name):
             cases.append(Case(f"{design}@{condition.name}", env_id, controller,
                               {**_DESIGN_ENV, **plant, **condition.env_kwargs}, {**options, **condition.controller_kwargs},
                               group=design, design=design, condition=condition.name, floquet=nominal))
@@ -171,17 +179,22 @@ def _designs(name: str, env_id: str, robot: str | None = None, floquet: bool = T
                               condition.residual_env_kwargs(spec.env_kwargs), policy_dir=str(POLICY_DIR / policy),
                               group=design, design=design, condition=condition.name, floquet=nominal and not gated))
     arm = env_id.split("/")[1].split("-")[0] + ("" if robot is None else f" ({robot})")
-    conditions = ", ".join(c.name for c in conditions_for(env_id))
-    designs = ", ".join([d for d, *_ in ANALYTIC_DESIGNS[env_id]] + [d for d, *_ in RULE_DESIGNS[env_id]]
-                        + [d for d, *_ in LEARNED_DESIGNS[env_id]])
+    names = ", ".join(c.name for c in conditions)
+    designs = ", ".join(dict.fromkeys(c.design for c in cases))
     return Scenario(name=name, description=(
-        f"The designs compared on {arm}: {designs}, under {conditions}; 5 seeded random starts never used in "
-        f"training, 10 s; the learned designs are the shipped eval/policies/ (benchmarks/train_designs.py)"
+        f"The designs compared on {arm}: {designs}, under {names}; 5 seeded random starts never used in "
+        f"training, 10 s" + ("; the learned designs are the shipped eval/policies/ (benchmarks/train_designs.py)"
+                             if any(c.policy_dir for c in cases) else "")
         + ("; Floquet multipliers on the nominal plant" if floquet else "")),
         cases=tuple(cases), episodes=5, first_seed=DESIGN_FIRST_SEED, floquet=floquet)
 
 
-DESIGNS_ELASTIC = _designs("designs-elastic", _E)
+#: ElasticArm's designs in two scenarios, each within 20 minutes on two cores: the nominal plant,
+#: the sensing and the plant-side conditions (where learning has a place), and the errors of the
+#: controllers' model alone (the adaptation's own class, where it ends at the exact model's
+#: precision), whose return maps are those of the nominal plant
+DESIGNS_ELASTIC = _designs("designs-elastic", _E, which=lambda c: not _model_side(c))
+DESIGNS_ELASTIC_MODEL = _designs("designs-elastic-model", _E, floquet=False, which=_model_side)
 DESIGNS_FRICTION = _designs("designs-friction", _F)
 #: the catalogue robot of ``designs-robots``, in both variants
 DESIGNS_ROBOT = "panda"

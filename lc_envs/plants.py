@@ -63,7 +63,7 @@ ELASTIC_ARM_PLANT = Plant(
     },
     conditions=("nominal", "model-mass-10%", "model-mass+10%", "model-mass+25%", "model-payload", "delay-3",
                 "obs-noise", "payload-1.5kg", "com-link3-3cm", "stiffness-10%", "motor-inertia+20%", "link-friction",
-                "payload-1.5kg+delay+noise", "stiffness-10%+delay+noise"),
+                "payload-1.5kg+delay+noise", "payload-0.75kg+delay+noise", "stiffness-10%+delay+noise"),
     residual_base="elastic-lc",
     residual_scale={"motor": 20.0, "link": 5.0},
     constraint_unit="m, rad",

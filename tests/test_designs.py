@@ -41,15 +41,18 @@ def test_a_condition_fixes_a_residual_base_and_leaves_scratch_without_a_model():
     assert CONDITIONS["delay-3"].residual_env_kwargs({"base": "none"}) == {"base": "none", "action_delay": 3}
 
 
-@pytest.mark.parametrize(("name", "env_ids"), [("designs-elastic", (E,)), ("designs-friction", (F,)),
-                                               ("designs-robots", (ARM, ELASTIC_JOINT_ARM))])
-def test_design_scenarios_cover_every_design_under_every_condition(name, env_ids):
-    scenario = get_scenario(name)
+@pytest.mark.parametrize(("names", "env_ids"), [(("designs-elastic", "designs-elastic-model"), (E,)),
+                                                (("designs-friction",), (F,)),
+                                                (("designs-robots",), (ARM, ELASTIC_JOINT_ARM))])
+def test_design_scenarios_cover_every_design_under_every_condition(names, env_ids):
+    scenarios = [get_scenario(name) for name in names]
     for env_id in env_ids:
-        cases = [c for c in scenario.cases if lc_envs.registration.plant_id(c.env_id) == env_id]
+        cases = [c for s in scenarios for c in s.cases if lc_envs.registration.plant_id(c.env_id) == env_id]
+        assert len({c.name for c in cases}) == len(cases)  # no case in two of them
         pairs = {(c.design, c.condition) for c in cases}
         designs = {c.design for c in cases}
-        runs_under = {d: conditions for d, *_, conditions in (*LEARNED_DESIGNS[env_id], *RULE_DESIGNS[env_id])}
+        runs_under = {d: conditions for d, *_, conditions in (*ANALYTIC_DESIGNS[env_id], *LEARNED_DESIGNS[env_id],
+                                                              *RULE_DESIGNS[env_id])}
         assert pairs == {(d, c.name) for d in designs for c in conditions_for(env_id)
                          if runs_under.get(d) is None or c.name in runs_under[d]}
         assert all(set(conditions) <= {c.name for c in conditions_for(env_id)}
@@ -59,14 +62,18 @@ def test_design_scenarios_cover_every_design_under_every_condition(name, env_ids
         assert any(d.endswith("+adaptation") for d in designs) and RULE_DESIGNS[env_id]
         # the plant-side conditions are among them: outside the adaptation's model class
         assert any("payload" in c.env_kwargs for c in cases)
-    assert scenario.episodes >= 5 and scenario.first_seed >= 20_000  # training and its evaluations use other seeds
-    for case in scenario.cases:
+    # training and its evaluations use other seeds
+    assert all(s.episodes >= 5 and s.first_seed >= 20_000 for s in scenarios)
+    for case in (c for s in scenarios for c in s.cases):
         if case.policy_dir is not None:  # the shipped policy, under the condition's base and plant
-            assert "base_randomization" not in case.env_kwargs
+            assert "base_randomization" not in case.env_kwargs and "plant_randomization" not in case.env_kwargs
+            if case.condition == "nominal":  # nothing of the training plant: the delay, the noise
+                assert not {"action_delay", "obs_noise", "payload"} & set(case.env_kwargs)
 
 
 def test_an_adaptive_design_is_its_controller_with_adaptation_under_the_condition():
-    case = next(c for c in get_scenario("designs-elastic").cases if c.name == "elastic-lc+adaptation@model-mass+10%")
+    case = next(c for c in get_scenario("designs-elastic-model").cases
+                if c.name == "elastic-lc+adaptation@model-mass+10%")
     env = case_env(case.env_id, case.env_kwargs)
     policy = make_policy(case, env)
     assert policy.adaptation is not None and np.all(policy.gains.model_mass_scale == 1.1)
