@@ -227,7 +227,7 @@ RULE_DESIGNS: dict[str, tuple[tuple[str, str, str, dict[str, Any], tuple[str, ..
 #: where ElasticArm's cascade without feedforward runs: the nominal plant and the sensing
 #: conditions. It misses the cycle on the nominal plant (0.66 J: Paper E's case for the
 #: feedforward) and did under every model- and plant-side condition (0.30-2.96 J, docs/designs.md);
-#: those 55 episodes would take designs-elastic past its 20 minutes
+#: its 40 episodes under the plant-side conditions would take designs-elastic to 19-20 minutes
 _CASCADE_NONE_CONDITIONS = ("nominal", "delay-3", "obs-noise")
 
 #: per arm, the analytic designs: (design, controller, options, the conditions it runs under:
