@@ -22,9 +22,9 @@ contract of :mod:`baselines.residual`); docs/designs.md has the evidence for the
   target, weighed against the rule of the mode by a gate on the base's filtered constraint error
   (:mod:`baselines.supervision`): where elastic-lc holds its model's submanifold (the nominal
   plant) the design is the rule, where the plant leaves it off (3.7 cm) the agent acts; the
-  gate is armed 1.5 s after a reset, past the start's transient. The same design trained on
-  one tool (1.5 kg) lost to its base with half of it on one seed of three. The same design under softer
-  springs behind the delay and noise (:data:`ELASTIC_STIFFNESS_TRIED`) was worse than its base.
+  gate is armed 1.5 s after a reset, past the start's transient. Trained on one tool (1.5 kg),
+  it lost to its base with half of it on one seed of three; under softer springs behind the
+  delay and noise (:data:`ELASTIC_STIFFNESS_TRIED`) it was worse than its base.
   A residual on the adapting base under the model-side errors (:data:`ELASTIC_RESIDUAL_TRIED`)
   was worse than the base at every periodic evaluation: there the adaptation leaves errors at
   the level of the exact model (docs/designs.md).
@@ -58,6 +58,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from baselines.conditions import get_condition
 from lc_envs.plants import ARM, ELASTIC_ARM, ELASTIC_JOINT_ARM, FRICTION_ARM
 from lc_envs.registration import residual_id
 
@@ -112,8 +113,6 @@ class PolicySpec:
         kwargs = {**self.env_kwargs, **self.training_plant}
         if self.condition is None:
             return kwargs
-        from baselines.conditions import get_condition
-
         return get_condition(self.condition).residual_env_kwargs(kwargs)
 
 
@@ -164,7 +163,7 @@ ELASTIC_STIFFNESS_TRIED = (_ELASTIC_SUPERVISED_RESIDUAL, "stiffness-10%+delay+no
 #: payload-1.5kg+delay+noise. One policy per tool (trained on payload-1.5kg+delay+noise alone)
 #: won there and lost to its base with half the tool on one seed of three (0.78 J against 0.54,
 #: docs/designs.md): a robot's tool is not known to the kilogram
-_ELASTIC_PAYLOAD_FAMILY = {"action_delay": 3, "obs_noise": 0.002,
+_ELASTIC_PAYLOAD_FAMILY = {**get_condition("delay-3").env_kwargs, **get_condition("obs-noise").env_kwargs,
                            "plant_randomization": {"payload_mass": [0.25, 2.0],
                                                    "payload_offset": [[0.0, 0.0, 0.1], [0.0, 0.0, 0.2]]}}
 #: where the payload residuals run: the nominal plant (the tool taken off) and tools they are
