@@ -92,6 +92,21 @@ class held what the windows asked for and hurt where the clipped model served th
 balance, not the control: a model that predicts the energy better can still regulate worse
 where the balance does not see what the law needs (below).
 
+**The misfit: whether the class explains the balance at all.** The comparison above is
+relative; :attr:`EnergyBalanceEstimator.misfit` is absolute: the candidate's squared
+prediction error of each window against σ_b² (the balance's noise as the windows so far
+measure it, below), averaged over the last :data:`MISFIT_SECONDS`. Where the class holds the
+plant it is of order one once the estimate has settled; where it does not, the candidate
+predicts the windows far worse than its own fit's residual says it should. Measured on
+FrictionArm (friction-lc+adaptation, starts 20000–20004, from 3 s on): at most 17 under the
+model errors of its class, the forearm's centre of mass 3 cm off, delay, noise, twice the
+friction and low energy (425 over one second on a start that friction has stopped),
+37–4.7e5 under the 0.5 kg tool beyond the hand from 5 s on (10–24 at 4 s on three starts),
+and 2–10 with that tool behind the delay and noise, whose σ_b² the noise makes 1e6 times the
+floor: there it cannot tell. It is
+a statistic of what the controller measures (its own model's balance), for a supervisor to
+read (:mod:`baselines.supervision`); it moves nothing here. At rest it keeps its last value.
+
 **What the class cannot represent, and what the balance cannot see** (measured in
 docs/designs.md). Link scales hold a uniform mass error, or one per link, exactly; the
 payload holds any rigid change of the last link (ElasticArm's 1.5 kg at the tip: its mass and
@@ -124,7 +139,7 @@ import pinocchio as pin
 
 from lc_envs.dynamics import RigidBodyModel
 
-__all__ = ["LINK_SPREAD", "SCALE_BOUNDS", "EnergyBalanceEstimator", "physically_consistent"]
+__all__ = ["LINK_SPREAD", "MISFIT_SECONDS", "SCALE_BOUNDS", "EnergyBalanceEstimator", "physically_consistent"]
 
 #: bounds of the link scales θ̂ relative to the prior model (and of the last link's mass with
 #: its payload, relative to the prior's)
@@ -138,6 +153,10 @@ _FRICTION_PRIOR = 1.0
 _SUM_LIMIT = 1e100
 #: halvings of a payload estimate that the bounds reject before it is dropped
 _SHRINK_STEPS = 20
+#: the span [s] of windows the misfit averages: long enough that one window's noise (a χ²
+#: variable with one degree of freedom) does not carry it, short against the 2 s the estimate
+#: takes to settle from a random start
+MISFIT_SECONDS = 1.0
 
 
 def physically_consistent(phi: np.ndarray) -> bool:
@@ -182,7 +201,7 @@ class EnergyBalanceEstimator:
 
     #: the arrays of the estimator's state
     state_keys = ("gram", "moment", "work_sq", "estimate", "candidate", "candidate_links", "applied", "score",
-                  "windows", "phase", "started", "work", "viscous", "coulomb", "energy_start", "block_energy", "q",
+                  "fit", "windows", "phase", "started", "work", "viscous", "coulomb", "energy_start", "block_energy", "q",
                   "qdot", "tau")
 
     def __init__(self, prior: RigidBodyModel, dt: float, window: int, blend: int, prior_std: float,
@@ -222,6 +241,8 @@ class EnergyBalanceEstimator:
         self._links = np.concatenate([np.arange(n), np.arange(self.k, size)])
         self._noise_floor = float(noise_std) ** 2
         self._threshold = float(threshold)
+        #: the windows the misfit averages
+        self._fit_windows = max(1, round(MISFIT_SECONDS / (self.window * self.dt)))
         self.reset()
 
     @property
@@ -229,6 +250,14 @@ class EnergyBalanceEstimator:
         """The link scales applied to the model: θ̂ in its determined directions, the prior in
         the others (one per link, relative to the prior model)."""
         return self.applied[:self.n].copy()
+
+    @property
+    def misfit(self) -> float:
+        """The candidate's mean squared prediction error over the last :data:`MISFIT_SECONDS` of
+        windows, relative to the balance's noise σ_b² before each (module docstring); 0 before
+        the first window closes."""
+        seen = min(int(self.windows[0]), self.fit.size)
+        return float(self.fit[:seen].mean()) if seen else 0.0
 
     @property
     def payload_parameters(self) -> np.ndarray:
@@ -263,6 +292,9 @@ class EnergyBalanceEstimator:
         # squared prediction errors of the models on offer: the candidate, the link scales' candidate
         # (with a payload in the class), the prior
         self.score = np.zeros(3 if self.payload else 2)
+        #: the candidate's squared prediction errors relative to σ_b² of the last windows (a ring,
+        #: window k at k mod its length)
+        self.fit = np.zeros(self._fit_windows)
         self.windows = np.zeros(1)
         # slot 0: the window whose weight falls in the current boundary block, slot 1: the one
         # whose weight rises (and stays 1 after the block)
@@ -369,8 +401,11 @@ class EnergyBalanceEstimator:
         # the test of fit, before the window enters the estimate: how well each model on offer
         # (each with the friction the windows so far give it) predicts this window's work
         offers = self._offers()
-        self.score = self.score + np.square([row[:k].dot(x) + row[k:].dot(self._friction_given(x)) - work
-                                             for x in offers])
+        errors = np.square([row[:k].dot(x) + row[k:].dot(self._friction_given(x)) - work for x in offers])
+        self.score = self.score + errors
+        fit = self.fit.copy()
+        fit[int(self.windows[0]) % fit.size] = errors[0] * self._weight()
+        self.fit = fit
         self.gram = self.gram + np.outer(row, row)
         self.moment = self.moment + work * row
         self.windows = self.windows + 1.0

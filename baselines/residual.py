@@ -65,7 +65,7 @@ from baselines.policy import AnalyticController
 from baselines.protocol import check_unwrapped_spaces
 from baselines.registry import make_controller
 from baselines.residual_modes import ResidualMode, make_mode
-from baselines.supervision import Supervision
+from baselines.supervision import GATE_SIGNALS, Supervision
 from lc_envs.constrained_minimum import ConstrainedMinimumError
 from lc_envs.registration import PLANTS, check_episode_steps, make_env
 from lc_envs.validation import as_scalar, as_vector
@@ -102,8 +102,10 @@ class ResidualEnv(gym.Env):
             residual ids pass one.
         rule: a hand-written rule of the mode (:data:`baselines.rules.RULES`) acting beside the
             agent (:mod:`baselines.supervision`), or None.
-        gate: (x_low, x_high), the base's filtered constraint error where the agent's action
-            starts to act and where it acts fully (:mod:`baselines.supervision`), or None.
+        gate: (low, high) of the gate's signal, where the agent's action starts to act and where
+            it acts fully (:mod:`baselines.supervision`), or None.
+        gate_signal: what the gate reads: ``"constraint"``, the base's filtered constraint error
+            (the default), or ``"misfit"``, the misfit of the base's model adaptation.
     """
 
     def __init__(self, plant: gym.Env, base: Any, scale: float, mode: str | ResidualMode = "torque",
@@ -111,7 +113,7 @@ class ResidualEnv(gym.Env):
                  base_randomization: dict[str, Any] | None = None, base_state: bool = False,
                  mode_kwargs: dict[str, Any] | None = None, plant_randomization: dict[str, Any] | None = None,
                  plant_factory: Callable[..., gym.Env] | None = None, rule: str | None = None,
-                 gate: tuple[float, float] | None = None):
+                 gate: tuple[float, float] | None = None, gate_signal: str = "constraint"):
         check_unwrapped_spaces(plant, "ResidualEnv")  # it sends the plant torques in N m
         self._plant_env = plant
         self.plant = plant.unwrapped.plant
@@ -150,10 +152,14 @@ class ResidualEnv(gym.Env):
         size = max(s.stop for s in self.obs_slices.values())
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(size,), dtype=np.float64)
         self.supervision = None
+        if gate_signal not in GATE_SIGNALS:
+            raise ValueError(f"gate_signal must be one of {GATE_SIGNALS}, got {gate_signal!r}")
+        if gate_signal != "constraint" and gate is None:
+            raise ValueError(f"gate_signal={gate_signal!r} is the signal of a gate: pass gate=[low, high] too")
         if rule is not None or gate is not None:
             if self.base is None:
                 raise ValueError("rule and gate act on a base controller's view; base='none' takes neither")
-            self.supervision = Supervision(self, rule, gate)  # its rule reads the slices above
+            self.supervision = Supervision(self, rule, gate, gate_signal)  # its rule reads the slices above
             for name, n in self.supervision.feature_sizes():
                 self.obs_slices[name] = slice(size, size + n)
                 size += n
@@ -440,7 +446,7 @@ class ZeroResidual:
 
 #: ResidualEnv's keywords (every other keyword of a residual id goes to the plant)
 RESIDUAL_KEYS = ("base", "scale", "mode", "action_repeat", "base_kwargs", "base_state", "base_randomization",
-                 "mode_kwargs", "plant_randomization", "rule", "gate")
+                 "mode_kwargs", "plant_randomization", "rule", "gate", "gate_signal")
 #: the residual ids' defaults, sized for learning: 10 s episodes from seeded random starts,
 #: the agent acting every 10 control ticks (100 Hz): 1000 agent steps per episode
 RESIDUAL_DEFAULTS = {"episode_seconds": 10.0, "initial_state": "random", "action_repeat": 10}
@@ -453,7 +459,7 @@ def make_residual_env(plant_id: str, /, **kwargs: Any) -> ResidualEnv:
     for learning from scratch), ``scale`` [N m] (default the plant's ``residual_scale`` where
     the mode acts; without a base, the motor torque limit), ``mode``, ``mode_kwargs``,
     ``action_repeat``, ``base_kwargs``, ``base_state``, ``base_randomization``,
-    ``plant_randomization``, ``rule``, ``gate`` (see :class:`ResidualEnv`); every other keyword goes
+    ``plant_randomization``, ``rule``, ``gate``, ``gate_signal`` (see :class:`ResidualEnv`); every other keyword goes
     to the plant (see its environment).
     Defaults that differ from the plant's: :data:`RESIDUAL_DEFAULTS`.
     """

@@ -32,7 +32,11 @@ The shipped modes, for the ways a base can fall short:
   exerts nothing on an arm at rest); on the cycle it is gated off, and the base acts alone;
 - ``"push_target"``: ``"push"`` plus the target entry of ``"link_target"``: a restart where
   friction stops the arm and a shift of the energy the base regulates where its model's
-  energy is not the plant's (a payload it does not know), which no push removes.
+  energy is not the plant's (a payload it does not know), which no push removes;
+- ``"push_torque_target"``: ``"push_target"`` with ``"torque"``'s motor torques between its
+  two entries, a = [push, torque (one per motor), target]: what a push and a target cannot
+  give, a torque off the submanifold's direction (a payload's gravity, which the base's
+  constraint loop meets as a disturbance), on a rigid-joint arm.
 
 Every mode sees what the residual environment's observation holds (the measured state, H_d)
 and what the base computes from it: never the plant's ``info`` (the observation contract of
@@ -53,8 +57,8 @@ from lc_envs.validation import as_scalar
 if TYPE_CHECKING:
     from baselines.residual import ResidualEnv
 
-__all__ = ["MODES", "PUSH_GATE", "Link", "LinkTarget", "Nullspace", "Push", "PushTarget", "ResidualMode", "Torque",
-           "make_mode", "register_mode"]
+__all__ = ["MODES", "PUSH_GATE", "Link", "LinkTarget", "Nullspace", "Push", "PushTarget", "PushTorqueTarget",
+           "ResidualMode", "Torque", "make_mode", "register_mode"]
 
 
 
@@ -211,6 +215,19 @@ class PushTarget(Push):
         return shifted_target(obs, self._h_d_index, self.target_scale * float(action[-1]))
 
 
+class PushTorqueTarget(PushTarget):
+    """``"push_torque_target"``: the gated push (a[0]), a motor torque scale · a[1:n+1] and the
+    target shift (a[-1])."""
+
+    name = "push_torque_target"
+
+    def action_size(self) -> int:
+        return self._n + 2
+
+    def torque(self, action: np.ndarray, obs: np.ndarray) -> np.ndarray:
+        return super().torque(action, obs) + self.scale * action[1:self._n + 1]
+
+
 #: mode name -> class
 MODES: dict[str, type[ResidualMode]] = {}
 
@@ -223,7 +240,7 @@ def register_mode(cls: type[ResidualMode]) -> type[ResidualMode]:
     return cls
 
 
-for _mode in (Torque, Nullspace, Link, LinkTarget, Push, PushTarget):
+for _mode in (Torque, Nullspace, Link, LinkTarget, Push, PushTarget, PushTorqueTarget):
     register_mode(_mode)
 
 

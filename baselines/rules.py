@@ -21,8 +21,9 @@ from it with its own model: the observation contract), and has the interface of 
   deficit (friction it does not model, a torque loop that lags), the integral raises the
   target until H_base = H_d. What it cannot see is an error of the model itself: H_base is
   the model's energy, the plant's true energy is not measured.
-- ``push_target-sign-v-integral`` (mode ``push_target``): both of the above, the push a[0] =
-  sign(v) and the target a[1] the integral of the base's deficit. The gated push is a
+- ``push_target-sign-v-integral`` (modes ``push_target`` and ``push_torque_target``, whose
+  torque entries it leaves at 0): both of the above, the push a[0] = sign(v) and the target
+  a[-1] the integral of the base's deficit. The gated push is a
   proportional law with a dead band: where the push is what makes up for a loss the base
   leaves (friction it has not learned), it acts only through a deficit, and the motion
   settles with one (the base's model 7 % below H_d under twice the friction, friction-lc
@@ -140,7 +141,7 @@ class SignPushIntegral(EnergyIntegral):
     ``link_target-integral`` (module docstring)."""
 
     name = "push_target-sign-v-integral"
-    modes = ("push_target",)
+    modes = ("push_target", "push_torque_target")
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         action = super().act(obs)

@@ -1,11 +1,12 @@
-"""A residual that starts from the rule of its mode and acts only where the base is off its model's
-submanifold: :class:`Supervision`, the ``rule`` and ``gate`` keywords of
+"""A residual that starts from the rule of its mode and acts only where the base's model falls short
+(the base off its model's submanifold, or its adaptation's class not explaining the measured
+energy balance): :class:`Supervision`, the ``rule``, ``gate`` and ``gate_signal`` keywords of
 :class:`~baselines.residual.ResidualEnv`.
 
 A residual trained on one plant (a tool mounted, which no controller's model has) learns what
 the base lacks there, and its torques are pure error on every other plant: on the nominal plant,
 where the base and the rule of its mode hold the cycle at the exact model's precision, a policy
-of the robot with its tool ended 2500–4700× above its base (docs/designs.md). Two keywords bound
+of the robot with its tool ended 2500–4700× above its base (docs/designs.md). These keywords bound
 that cost:
 
 - ``rule``: a hand-written rule of the mode (:mod:`baselines.rules`) acts where the agent does
@@ -30,6 +31,19 @@ that cost:
   plant on every start we ran (‖x̄‖ at most 1.6e-3 at 1.5 s). What it does not cover: a disturbance
   of the nominal arm that keeps x̄ above x_low for a while (a push) lets the agent act there too.
   The thresholds are in the units of the plant's constraint coordinates.
+- ``gate_signal="misfit"``: the gate reads instead the misfit of the base's model adaptation
+  (:attr:`baselines.adaptation.EnergyBalanceEstimator.misfit`: how much worse the adaptation's
+  candidate predicts the measured energy balance than its own fit's noise says; a base
+  ``+adaptation`` only), with (low, high) in those units and armed
+  :data:`MISFIT_ARMING_TIME` after a reset. Where the constraint error does not separate the
+  plants, this can: FrictionArm's sliding-mode law chatters about its submanifold with or
+  without a tool (the mean of x over 5–10 s 5e-5 on the nominal plant, 7e-4 with the 0.5 kg
+  tool, and noise makes ‖x̄‖ up to 2.4e-3 on the nominal plant), while the misfit from 3 s on
+  stays below 17 under the model errors of its class, delay, noise, twice the friction and low
+  energy, and with the forearm's centre of mass 3 cm off but for one second at 425 on a start
+  friction has stopped (the agent acts there for that second), and with the tool is 37–4.7e5
+  from 5 s on, on every start (10–24 at 4 s on three; :mod:`baselines.adaptation`). What it
+  does not cover: the tool behind delay and noise, where the noise swamps the misfit.
 
 Nothing here reads the plant: x is the base model's, the rule acts on the observation (the
 observation contract of :mod:`baselines.residual`). The observation gains the gate (``gate``,
@@ -52,7 +66,7 @@ from lc_envs.validation import as_scalar
 if TYPE_CHECKING:
     from baselines.residual import ResidualEnv
 
-__all__ = ["GATE_ARMING_TIME", "GATE_TIME", "Supervision", "check_gate"]
+__all__ = ["GATE_ARMING_TIME", "GATE_SIGNALS", "GATE_TIME", "MISFIT_ARMING_TIME", "Supervision", "check_gate"]
 
 #: the time constant [s] of the low-pass of the base's constraint error the gate reads: longer than
 #: a start's transient off the submanifold (about 0.3 s on ElasticArm), so that noise and the
@@ -61,17 +75,23 @@ GATE_TIME = 0.5
 #: the time [s] after a reset before the gate may open: the start's transient has passed (x below
 #: 2.5e-3 by 1 s on ElasticArm) and its low-pass has decayed below the thresholds
 GATE_ARMING_TIME = 1.5
+#: the same for ``gate_signal="misfit"``: the adaptation's estimate settles from a random start
+#: within about 2 s (FrictionArm: the misfit over the second second up to 3.5e3 under a model
+#: error of its class, below 17 from 3 s on), and the misfit averages the second before
+MISFIT_ARMING_TIME = 3.0
+#: the signals a gate can read
+GATE_SIGNALS = ("constraint", "misfit")
 
 
 def check_gate(gate: Any) -> tuple[float, float] | None:
-    """``gate`` as (x_low, x_high) with 0 ≤ x_low < x_high, or ValueError naming the range."""
+    """``gate`` as (low, high) with 0 ≤ low < high, or ValueError naming the range."""
     if gate is None:
         return None
     if not isinstance(gate, (list, tuple)) or len(gate) != 2:
-        raise ValueError(f"gate must be [x_low, x_high] (the base's constraint error where the residual starts "
-                         f"and is fully on), got {gate!r}")
-    low = as_scalar(gate[0], "gate x_low", low=0.0)
-    high = as_scalar(gate[1], "gate x_high", low=low, low_inclusive=False)
+        raise ValueError(f"gate must be [low, high] (the gate signal's value where the residual starts and is fully "
+                         f"on), got {gate!r}")
+    low = as_scalar(gate[0], "gate low", low=0.0)
+    high = as_scalar(gate[1], "gate high", low=low, low_inclusive=False)
     return low, high
 
 
@@ -81,11 +101,19 @@ class Supervision:
     Args:
         env: the residual environment, with its observation slices set (the rule reads them).
         rule: a rule name of :data:`~baselines.rules.RULES` for the environment's mode, or None.
-        gate: (x_low, x_high), or None (g ≡ 1).
+        gate: (low, high) of the gate's signal, or None (g ≡ 1).
+        gate_signal: what the gate reads, one of :data:`GATE_SIGNALS` (module docstring).
     """
 
-    def __init__(self, env: ResidualEnv, rule: str | None, gate: Any):
+    def __init__(self, env: ResidualEnv, rule: str | None, gate: Any, gate_signal: str = "constraint"):
         self.gate_bounds = check_gate(gate)
+        if gate_signal not in GATE_SIGNALS:
+            raise ValueError(f"gate_signal must be one of {GATE_SIGNALS}, got {gate_signal!r}")
+        if gate_signal == "misfit" and getattr(env.base, "adaptation", None) is None:
+            raise ValueError("gate_signal='misfit' reads the base's model adaptation: give a base '<controller>+adaptation'")
+        self.gate_signal = gate_signal
+        self._env = env
+        self._arming = MISFIT_ARMING_TIME if gate_signal == "misfit" else GATE_ARMING_TIME
         if rule is not None and (not isinstance(rule, str) or rule not in RULES):
             raise ValueError(f"rule must be one of {tuple(RULES)} or None, got {rule!r}")
         self.rule: ResidualRule | None = None if rule is None else RULES[rule](env)
@@ -130,8 +158,11 @@ class Supervision:
         if self.gate_bounds is not None:
             self.x_bar += self._alpha * (features[self._x_slice] - self.x_bar)
             low, high = self.gate_bounds
-            opened = min(max((float(np.linalg.norm(self.x_bar)) - low) / (high - low), 0.0), 1.0)
-            self.gate = opened if self.age >= GATE_ARMING_TIME - 1e-9 else 0.0
+            # the base is read at every period: plant_randomization rebuilds it at a reset
+            signal = (self._env.base.adaptation.misfit if self.gate_signal == "misfit"
+                      else float(np.linalg.norm(self.x_bar)))
+            opened = min(max((signal - low) / (high - low), 0.0), 1.0)
+            self.gate = opened if self.age >= self._arming - 1e-9 else 0.0
         if self.rule is not None:
             self.rule_action = np.asarray(self.rule.act(features), dtype=np.float64)
         return self.entries()

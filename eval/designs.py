@@ -28,8 +28,16 @@ contract of :mod:`baselines.residual`); docs/designs.md has the evidence for the
   A residual on the adapting base under the model-side errors (:data:`ELASTIC_RESIDUAL_TRIED`)
   was worse than the base at every periodic evaluation: there the adaptation leaves errors at
   the level of the exact model (docs/designs.md).
-- friction-lc+adaptation + residual, mode ``push_target``, payload (seeds 0–2): trained on the
-  plant of ``payload-0.5kg``, where the adaptation's bounded candidate stalls the arm.
+- friction-lc+adaptation + push_target-sign-v-integral + residual, mode ``push_target``, payload
+  (seeds 0–2): trained on the plant of ``payload-0.5kg``, where the adaptation's bounded
+  candidate stalls the arm. The push and a shift of the energy target, weighed against the rule
+  of the mode by a gate on the misfit of the base's adaptation (``gate_signal="misfit"``,
+  :mod:`baselines.supervision`): FrictionArm's constraint error does not separate the tool from
+  the nominal plant, the adaptation's test of fit does; where its class explains the measured
+  balance (the nominal plant, its model errors) the design is the rule. Without the gate the
+  same training was level with the rule under the tool and 15× above it on the nominal plant;
+  with a motor torque besides (mode ``push_torque_target``, :data:`FRICTION_TORQUE_TRIED`) it
+  brought the energy error below the rule's by leaving the submanifold (docs/designs.md).
 - friction-lc+adaptation + residual, mode ``push``: the base corrects its own model; what no
   model correction can do is restart an arm that friction has stopped below H_d (its
   pumping torque is ∝ v, and at rest the energy balance says nothing). The residual's force
@@ -141,9 +149,17 @@ ELASTIC_RESIDUAL_TRIED = {"base": "elastic-lc+adaptation", "mode": "link", "scal
 
 #: friction-lc+adaptation with a gated push and a shift of its energy target (mode ``push_target``),
 #: trained on the plant with the tool of ``payload-0.5kg``: what the controllers' models lack,
-#: the policy learns from the reward on that plant
+#: the policy learns from the reward on that plant; weighed against the rule of its mode by a gate
+#: on the misfit of the base's adaptation, which from 3 s on stays below 17 wherever its class
+#: holds the plant and with the tool is 37-4.7e5 from 5 s on (baselines.adaptation)
 _PAYLOAD_RESIDUAL = {"base": "friction-lc+adaptation", "mode": "push_target", "scale": 2.0, "base_state": True,
-                     **_FRICTION_PRECISION_REWARD}
+                     **_FRICTION_PRECISION_REWARD, "rule": "push_target-sign-v-integral", "gate": [30.0, 100.0],
+                     "gate_signal": "misfit"}
+#: tried and not shipped (docs/designs.md): the same with a motor torque of up to ±2 N m per joint
+#: besides (mode ``push_torque_target``), seed 0; its energy error fell below the rule's with the
+#: arm 0.03 rad off its submanifold, and with the constraint in the reward (weight 1e4, 4e4) it did
+#: not learn within the budget
+FRICTION_TORQUE_TRIED = {**_PAYLOAD_RESIDUAL, "mode": "push_torque_target"}
 #: elastic-lc with a link torque of up to ±12 N m on its desired link torque and a shift of its
 #: energy target (mode ``link_target``), trained on the plant of ``payload-1.5kg+delay+noise``: the
 #: payload's gravity torque, up to 11 N m over the motion, which the adaptation cannot resolve
@@ -185,10 +201,10 @@ POLICIES: dict[str, PolicySpec] = {
     "rigid-lc-residual": PolicySpec(residual_id(FRICTION_ARM), {"base": "rigid-lc", "mode": "nullspace", "scale": 2.0,
                                                                 **_FRICTION_REWARD},
                                     _TIMESTEPS, algo="td3", hyperparams=_TD3),
-    **{f"friction-lc-residual-payload-s{seed}": PolicySpec(residual_id(FRICTION_ARM), _PAYLOAD_RESIDUAL, _TIMESTEPS,
-                                                          seed=seed, algo="td3",
-                                                          hyperparams={**_TD3, "eval_episodes": 4},
-                                                          condition="payload-0.5kg")
+    **{f"friction-lc-rule-residual-payload-s{seed}": PolicySpec(residual_id(FRICTION_ARM), _PAYLOAD_RESIDUAL,
+                                                               _TIMESTEPS, seed=seed, algo="td3",
+                                                               hyperparams={**_TD3, "eval_episodes": 4},
+                                                               condition="payload-0.5kg")
        for seed in SEEDS},
     # the best model by the evaluation's return: under the payload the link torque leaves the
     # orbit 0.1 rad off whatever the energy, and the orbit error chose checkpoints 4-41x off in
@@ -255,8 +271,8 @@ LEARNED_DESIGNS: dict[str, tuple[tuple[str, str, tuple[str, ...] | None], ...]] 
                    ("rigid-lc+residual", "rigid-lc-residual", None),
                    # trained on the payload's plant: there, with delay and noise besides, and with
                    # the tool taken off (the nominal plant)
-                   *((f"friction-lc+adaptation+residual-payload-s{seed}", f"friction-lc-residual-payload-s{seed}",
-                      _FRICTION_PAYLOAD_CONDITIONS) for seed in SEEDS)),
+                   *((f"friction-lc+adaptation+push_target-sign-v-integral+residual-payload-s{seed}",
+                      f"friction-lc-rule-residual-payload-s{seed}", _FRICTION_PAYLOAD_CONDITIONS) for seed in SEEDS)),
     ARM: (),
     ELASTIC_JOINT_ARM: (),
 }

@@ -173,7 +173,8 @@ def _designs(name: str, env_id: str, robot: str | None = None, floquet: bool = T
         for design, policy, _ in _under(LEARNED_DESIGNS[env_id], condition.name):
             spec = POLICIES[policy]
             # a gated design's return map on the nominal plant is its rule's: on the settled cycle
-            # the base's filtered constraint error stays far below the gate (baselines.supervision)
+            # the gate's signal (the base's filtered constraint error, its adaptation's misfit)
+            # stays far below the gate (baselines.supervision)
             gated = spec.env_kwargs.get("gate") is not None
             cases.append(Case(f"{design}@{condition.name}", spec.env_id, f"{spec.algo}+{spec.base}",
                               condition.residual_env_kwargs(spec.env_kwargs), policy_dir=str(POLICY_DIR / policy),

@@ -302,3 +302,27 @@ def test_an_adapting_elastic_controllers_set_point_holds_the_links_at_q_star(con
     else:
         assert min(misses) > 1e-3
 
+
+
+@pytest.mark.parametrize(("condition", "fits"), [("model-mass+20%", True), ("payload-0.5kg", False)])
+def test_the_misfit_says_whether_the_class_explains_the_balance(condition, fits):
+    """friction-lc+adaptation on FrictionArm: under a mass error of its class (link scales) the
+    candidate predicts each window within the noise its own fit measures, the misfit of order one
+    once the estimate has settled; with the 0.5 kg tool beyond the hand, which link scales cannot
+    hold, it predicts them far worse than that (the wrong class must fail the test of fit)."""
+    c = get_condition(condition)
+    env = gym.make("lc_envs/FrictionArm-v0", initial_state="random", max_episode_steps=-1, episode_seconds=6.0,
+                   **c.env_kwargs)
+    ctrl = make_controller("friction-lc+adaptation", env, **c.controller_kwargs)
+    obs, _ = env.reset(seed=20000)
+    ctrl.reset(obs)
+    assert ctrl.adaptation.misfit == 0.0  # no window yet
+    misfits = []
+    for tick in range(6000):
+        obs, *_ = env.step(ctrl.act(obs))
+        if tick % 500 == 499 and tick >= 3000:
+            misfits.append(ctrl.adaptation.misfit)
+    if fits:
+        assert max(misfits) < 14.0, misfits
+    else:
+        assert min(misfits) > 1e3, misfits

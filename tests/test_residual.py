@@ -30,7 +30,8 @@ def _states(env, policy_action, steps):
 
 
 @pytest.mark.parametrize("rid", RESIDUAL_IDS)
-@pytest.mark.parametrize("mode", ["torque", "nullspace", "link", "link_target", "push", "push_target"])
+@pytest.mark.parametrize("mode", ["torque", "nullspace", "link", "link_target", "push", "push_target",
+                                  "push_torque_target"])
 def test_zero_residual_reproduces_the_base_bit_for_bit(rid, mode):
     plant_id = rid.replace("Residual-v0", "-v0")
     residual = gym.make(rid, mode=mode, action_repeat=1)

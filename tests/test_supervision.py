@@ -106,9 +106,9 @@ def test_the_rule_and_the_gate_round_trip_through_reset_options():
 
 
 @pytest.mark.parametrize(("kwargs", "match"), [
-    ({"gate": [0.01, 0.005]}, "gate x_high"),
+    ({"gate": [0.01, 0.005]}, "gate high"),
     ({"gate": [0.01]}, "gate must be"),
-    ({"gate": [-1.0, 0.01]}, "gate x_low"),
+    ({"gate": [-1.0, 0.01]}, "gate low"),
     ({"rule": "sign-of-v"}, "rule must be one of"),
     ({"rule": "push-sign-v"}, "acts in mode"),
     ({"rule": _RULE, "base": "none", "mode": "torque", "base_state": False}, "base='none' takes neither"),
@@ -135,3 +135,30 @@ def test_stepped_tick_by_tick_the_rule_and_the_gate_still_move_once_per_agent_pe
             obs_ticked, *_ = ticked.step(action)
         np.testing.assert_allclose(obs_ticked, obs_held, rtol=1e-12, atol=1e-12)
     assert obs_held[held.unwrapped.obs_slices["gate"]][0] == 1.0  # the check saw the gate open
+
+
+def test_the_misfit_gate_reads_the_bases_adaptation():
+    """gate_signal="misfit": g follows the base adaptation's misfit through the band, once armed
+    (3 s); a base without an adaptation, an unknown signal, or a signal without a gate is refused."""
+    env = gym.make("lc_envs/FrictionArmResidual-v0", base="friction-lc+adaptation", mode="push_target", scale=2.0,
+                   rule="push_target-sign-v-integral", gate=[30.0, 100.0], gate_signal="misfit",
+                   episode_seconds=5.0).unwrapped
+    env.reset(seed=0)
+    estimator, sup = env.base.adaptation, env.supervision
+    zero = np.zeros(2, dtype=np.float32)
+    for _ in range(int(supervision.MISFIT_ARMING_TIME / env.dt) - 1):
+        env.step(zero)
+        assert sup.gate == 0.0  # not armed yet, whatever the misfit
+    env.step(zero)
+    gates = []
+    for ring in (0.0, 65.0, 1e4):  # the step closes a window, which replaces one entry of the ring
+        estimator.fit = np.full_like(estimator.fit, ring)
+        env.step(zero)
+        assert sup.gate == pytest.approx(min(max((estimator.misfit - 30.0) / 70.0, 0.0), 1.0), abs=1e-12)
+        gates.append(sup.gate)
+    assert gates[0] == 0.0 and 0.0 < gates[1] < 1.0 and gates[2] == 1.0, gates
+    for kwargs, match in (({"base": "friction-lc"}, "model adaptation"), ({"gate_signal": "energy"}, "gate_signal must"),
+                          ({"gate": None}, "pass gate")):
+        with pytest.raises(ValueError, match=match):
+            gym.make("lc_envs/FrictionArmResidual-v0", **{"base": "friction-lc+adaptation", "mode": "push_target",
+                                                          "gate": [30.0, 100.0], "gate_signal": "misfit", **kwargs})
