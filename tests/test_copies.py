@@ -81,3 +81,20 @@ def test_gym_make_of_the_spec_is_the_same_environment():
     for e in (env, again):
         e.reset(seed=9)
     np.testing.assert_array_equal(_continue(env, 100), _continue(again, 100))
+
+
+@pytest.mark.parametrize("how", list(COPIES))
+def test_a_copy_of_a_misfit_gated_residual_continues_with_its_own_base(how):
+    """The misfit gate reads the base's adaptation through the environment: a copy reads its own
+    copy's, so it opens and acts as in the original (the gate opens within the continuation)."""
+    env = gym.make("lc_envs/FrictionArmResidual-v0", base="friction-lc+adaptation", mode="push_target", scale=2.0,
+                   rule="push_target-sign-v-integral", gate=[30.0, 100.0], gate_signal="misfit",
+                   payload={"mass": 0.5, "offset": [0.0, 0.0, -0.1]})
+    env.reset(seed=20000)
+    _continue(env, 280, seed=1)  # 2.8 s: the gate not armed yet
+    twin = COPIES[how](env)
+    assert env.unwrapped.supervision.gate == 0.0
+    ours, theirs = _continue(env, 200), _continue(twin, 200)
+    np.testing.assert_array_equal(ours, theirs)
+    assert env.unwrapped.supervision.gate == twin.unwrapped.supervision.gate == 1.0
+    assert twin.unwrapped.supervision._env is twin.unwrapped
