@@ -41,7 +41,7 @@ that cost:
   tool, and noise makes ‖x̄‖ up to 2.4e-3 on the nominal plant), while the misfit from 3 s on
   stays below 17 under the model errors of its class, delay, noise, twice the friction and low
   energy, and with the forearm's centre of mass 3 cm off but for one second at 425 on a start
-  friction has stopped (the agent acts there for that second), and with the tool is 37–4.7e5
+  friction has stopped (a gate would open for that second), and with the tool is 37–4.7e5
   from 5 s on, on every start (10–24 at 4 s on three; :mod:`baselines.adaptation`). What it
   does not cover: the tool behind delay and noise, where the noise swamps the misfit.
 
