@@ -92,20 +92,27 @@ class held what the windows asked for and hurt where the clipped model served th
 balance, not the control: a model that predicts the energy better can still regulate worse
 where the balance does not see what the law needs (below).
 
-**The misfit: whether the class explains the balance at all.** The comparison above is
-relative; :attr:`EnergyBalanceEstimator.misfit` is absolute: the candidate's squared
-prediction error of each window against σ_b² (the balance's noise as the windows so far
-measure it, below), averaged over the last :data:`MISFIT_SECONDS`. Where the class holds the
-plant it is of order one once the estimate has settled; where it does not, the candidate
-predicts the windows far worse than its own fit's residual says it should. Measured on
-FrictionArm (friction-lc+adaptation, starts 20000–20004, from 3 s on): at most 17 under the
-model errors of its class, the forearm's centre of mass 3 cm off, delay, noise, twice the
-friction and low energy (425 over one second on a start that friction has stopped),
-37–4.7e5 under the 0.5 kg tool beyond the hand from 5 s on (10–24 at 4 s on three starts),
-and 2–10 with that tool behind the delay and noise, whose σ_b² the noise makes 1e6 times the
-floor: there it cannot tell. It is
-a statistic of what the controller measures (its own model's balance), for a supervisor to
-read (:mod:`baselines.supervision`); it moves nothing here. At rest it keeps its last value.
+**The misfit: whether the model on offer explains the balance as well as the class does.**
+:attr:`EnergyBalanceEstimator.misfit` is the candidate's squared prediction error of each window
+relative to σ_b² (the mean square residual of the class's posterior mean over the windows
+before, never below the floor: below), averaged over the last :data:`MISFIT_SECONDS`. σ_b²
+holds the noise and whatever the class misses alike, so a class that misses every window the
+same way raises it too and the misfit stays near one (ElasticArm's link friction: 1.0–1.2;
+its nominal plant, where the floor dominates, 0.01–0.18). What it flags is a candidate that
+predicts the windows far worse than the class's own fit explains them: one held at
+:data:`SCALE_BOUNDS` or at the prior along directions the windows have not determined, or an
+estimate still settling. Measured on FrictionArm (friction-lc+adaptation, starts 20000–20004,
+1 s means over 3–9 s): at most 17 under the model errors of its class, the forearm's centre of
+mass 3 cm off, delay, noise, twice the friction and low energy (425 over one second on a start
+that friction has stopped); 37–4.7e5 under the 0.5 kg tool beyond the hand from 5 s on
+(10–24 at 4 s on three starts), where the candidate sits at its bounds (hand × 2, forearm ×
+0.5); 0.7–10.6 with that tool behind the delay and noise, whose σ_b² the noise makes 1e6 times
+the floor: there it cannot tell. On ElasticArm (elastic-lc+adaptation, starts 20000–20002, 3–9 s)
+it stays at 0.001–2.3 under the nominal plant, delay, noise, the 1.5 kg tool (which the class
+holds), the last link's centre of mass 3 cm off and link friction, and 0.4–26 with the tool
+behind delay and noise; under softer springs 40–6400 on one start of three. It is a statistic
+of what the controller measures (its own model's balance), for a supervisor to read
+(:mod:`baselines.supervision`); it moves nothing here. At rest it keeps its last value.
 
 **What the class cannot represent, and what the balance cannot see** (measured in
 docs/designs.md). Link scales hold a uniform mass error, or one per link, exactly; the

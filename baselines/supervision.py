@@ -32,9 +32,9 @@ that cost:
   of the nominal arm that keeps x̄ above x_low for a while (a push) lets the agent act there too.
   The thresholds are in the units of the plant's constraint coordinates.
 - ``gate_signal="misfit"``: the gate reads instead the misfit of the base's model adaptation
-  (:attr:`baselines.adaptation.EnergyBalanceEstimator.misfit`: how much worse the adaptation's
-  candidate predicts the measured energy balance than its own fit's noise says; a base
-  ``+adaptation`` only), with (low, high) in those units and armed
+  (:attr:`baselines.adaptation.EnergyBalanceEstimator.misfit`: how much worse the model the
+  adaptation offers predicts the measured energy balance than its class's own fit explains it,
+  such as a candidate held at its bounds; a base ``+adaptation`` only), with (low, high) in those units and armed
   :data:`MISFIT_ARMING_TIME` after a reset. Where the constraint error does not separate the
   plants, this can: FrictionArm's sliding-mode law chatters about its submanifold with or
   without a tool (the mean of x over 5–10 s 5e-5 on the nominal plant, 7e-4 with the 0.5 kg
