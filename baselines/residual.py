@@ -65,7 +65,7 @@ from baselines.policy import AnalyticController
 from baselines.protocol import check_unwrapped_spaces
 from baselines.registry import make_controller
 from baselines.residual_modes import ResidualMode, make_mode
-from baselines.supervision import GATE_SIGNALS, Supervision
+from baselines.supervision import Supervision, check_gate_signal
 from lc_envs.constrained_minimum import ConstrainedMinimumError
 from lc_envs.registration import PLANTS, check_episode_steps, make_env
 from lc_envs.validation import as_scalar, as_vector
@@ -152,10 +152,6 @@ class ResidualEnv(gym.Env):
         size = max(s.stop for s in self.obs_slices.values())
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(size,), dtype=np.float64)
         self.supervision = None
-        if gate_signal not in GATE_SIGNALS:
-            raise ValueError(f"gate_signal must be one of {GATE_SIGNALS}, got {gate_signal!r}")
-        if gate_signal != "constraint" and gate is None:
-            raise ValueError(f"gate_signal={gate_signal!r} is the signal of a gate: pass gate=[low, high] too")
         if rule is not None or gate is not None:
             if self.base is None:
                 raise ValueError("rule and gate act on a base controller's view; base='none' takes neither")
@@ -164,6 +160,8 @@ class ResidualEnv(gym.Env):
                 self.obs_slices[name] = slice(size, size + n)
                 size += n
             self.observation_space = spaces.Box(-np.inf, np.inf, shape=(size,), dtype=np.float64)
+        else:
+            check_gate_signal(gate_signal, gate)  # no gate: only the default signal
         self._obs: np.ndarray | None = None  # the plant's last observation
         self._last = np.zeros(size)
 

@@ -66,7 +66,8 @@ from lc_envs.validation import as_scalar
 if TYPE_CHECKING:
     from baselines.residual import ResidualEnv
 
-__all__ = ["GATE_ARMING_TIME", "GATE_SIGNALS", "GATE_TIME", "MISFIT_ARMING_TIME", "Supervision", "check_gate"]
+__all__ = ["GATE_ARMING_TIME", "GATE_SIGNALS", "GATE_TIME", "MISFIT_ARMING_TIME", "Supervision", "check_gate",
+           "check_gate_signal"]
 
 #: the time constant [s] of the low-pass of the base's constraint error the gate reads: longer than
 #: a start's transient off the submanifold (about 0.3 s on ElasticArm), so that noise and the
@@ -81,6 +82,16 @@ GATE_ARMING_TIME = 1.5
 MISFIT_ARMING_TIME = 3.0
 #: the signals a gate can read
 GATE_SIGNALS = ("constraint", "misfit")
+
+
+def check_gate_signal(gate_signal: Any, gate: Any) -> str:
+    """``gate_signal`` if it is one of :data:`GATE_SIGNALS` and, other than the default, comes with
+    a gate; else ValueError naming the fault."""
+    if gate_signal not in GATE_SIGNALS:
+        raise ValueError(f"gate_signal must be one of {GATE_SIGNALS}, got {gate_signal!r}")
+    if gate_signal != "constraint" and gate is None:
+        raise ValueError(f"gate_signal={gate_signal!r} is the signal of a gate: pass gate=[low, high] too")
+    return gate_signal
 
 
 def check_gate(gate: Any) -> tuple[float, float] | None:
@@ -107,8 +118,7 @@ class Supervision:
 
     def __init__(self, env: ResidualEnv, rule: str | None, gate: Any, gate_signal: str = "constraint"):
         self.gate_bounds = check_gate(gate)
-        if gate_signal not in GATE_SIGNALS:
-            raise ValueError(f"gate_signal must be one of {GATE_SIGNALS}, got {gate_signal!r}")
+        gate_signal = check_gate_signal(gate_signal, gate)
         if gate_signal == "misfit" and getattr(env.base, "adaptation", None) is None:
             raise ValueError("gate_signal='misfit' reads the base's model adaptation: give a base '<controller>+adaptation'")
         self.gate_signal = gate_signal
@@ -156,11 +166,12 @@ class Supervision:
         self._ticks = 0
         self.age += self._dt
         if self.gate_bounds is not None:
-            self.x_bar += self._alpha * (features[self._x_slice] - self.x_bar)
             low, high = self.gate_bounds
-            # the base is read at every period: plant_randomization rebuilds it at a reset
-            signal = (self._env.base.adaptation.misfit if self.gate_signal == "misfit"
-                      else float(np.linalg.norm(self.x_bar)))
+            if self.gate_signal == "misfit":  # the base read at every period: plant_randomization rebuilds it
+                signal = self._env.base.adaptation.misfit
+            else:
+                self.x_bar += self._alpha * (features[self._x_slice] - self.x_bar)
+                signal = float(np.linalg.norm(self.x_bar))
             opened = min(max((signal - low) / (high - low), 0.0), 1.0)
             self.gate = opened if self.age >= self._arming - 1e-9 else 0.0
         if self.rule is not None:
